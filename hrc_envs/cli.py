@@ -132,6 +132,9 @@ def build_parser() -> argparse.ArgumentParser:
     from hrc_envs.predict.cli import add_predict_commands
 
     add_predict_commands(verbs)
+    from hrc_envs.plan.cli import add_plan_commands
+
+    add_plan_commands(verbs)
     return parser
 
 
