@@ -743,6 +743,35 @@ class HRCEnv(gym.Env[np.ndarray | dict[str, np.ndarray], np.ndarray]):
         cr = -(math.cos(state[2]) * ex + math.sin(state[2]) * ey)  # Pepper looks at the human
         return (ch >= cos_limit and cr >= cos_limit), 0.5 * (ch + cr)
 
+    def _handover_evaluation(
+        self, report: SafetyReport, action: np.ndarray, *, distance_term: bool = True
+    ) -> tuple[dict[str, float], bool, str | None]:
+        """Reward terms, success and failure of a handover step (handover and pick-handover).
+
+        Success: no failure, Pepper holds the object and both face each other.
+        ``distance_term``: whether the palm-to-palm distance is rewarded (pick-handover: only once
+        the human has picked the object). ``self.rewards`` needs the fields distance, facing,
+        success, control, collision, ssm and drop.
+        """
+        assert self.world is not None
+        w, world = self.rewards, self.world
+        facing, cosine = self._facing(math.cos(self.facing_angle))
+        self._facing_now = facing
+        failure = self._safety_failure(report)
+        if failure is None and world.events.dropped:
+            failure = "object_dropped"
+        success = failure is None and world.holder == "robot" and facing
+        terms = {
+            "distance": -w.distance * world.palm_distance() if distance_term else 0.0,
+            "facing": -w.facing * (1.0 - cosine),
+            "success": w.success if success else 0.0,
+            "control": -w.control * float(action[:7] @ action[:7]),
+            "collision": -w.collision if failure in ("scene_collision", "human_contact") else 0.0,
+            "ssm": -w.ssm if report.ssm_violation else 0.0,
+            "drop": -w.drop if failure == "object_dropped" else 0.0,
+        }
+        return terms, success, failure
+
     def _handover_goal(self) -> np.ndarray:
         """The handover goal ``[6]``: a point in front of Pepper's palm, half the handover
         distance towards the human, and a base target an arm's reach (0.45 m) behind it."""

@@ -232,26 +232,7 @@ class HandoverEnv(HRCEnv):
     def _evaluate(
         self, report: SafetyReport, action: np.ndarray
     ) -> tuple[dict[str, float], bool, str | None]:
-        assert self.world is not None
-        w = self.rewards
-        world = self.world
-        distance = world.palm_distance()
-        facing, cosine = self._facing(math.cos(self.facing_angle))
-        self._facing_now = facing
-        failure = self._safety_failure(report)
-        if failure is None and world.events.dropped:
-            failure = "object_dropped"
-        success = failure is None and world.holder == "robot" and facing
-        terms = {
-            "distance": -w.distance * distance,
-            "facing": -w.facing * (1.0 - cosine),
-            "success": w.success if success else 0.0,
-            "control": -w.control * float(action[:7] @ action[:7]),
-            "collision": -w.collision if failure in ("scene_collision", "human_contact") else 0.0,
-            "ssm": -w.ssm if report.ssm_violation else 0.0,
-            "drop": -w.drop if failure == "object_dropped" else 0.0,
-        }
-        return terms, success, failure
+        return self._handover_evaluation(report, action)
 
     def _task_metrics(self) -> dict[str, Any]:
         assert self.world is not None

@@ -175,7 +175,7 @@ class PickHandoverEnv(HRCEnv):
         self, report: SafetyReport, action: np.ndarray
     ) -> tuple[dict[str, float], bool, str | None]:
         assert self.world is not None
-        w, world = self.rewards, self.world
+        world = self.world
         was_picked = self._picked
         self._picked = self._picked or world.events.picked or world.holder is not None
         target = world.object_position()
@@ -183,24 +183,11 @@ class PickHandoverEnv(HRCEnv):
         if not was_picked and target is not None:
             delta = world.data.site_xpos[world.human_palm_site] - target
             pick_distance = float(np.sqrt(delta @ delta))
-        distance = world.palm_distance()
-        facing, cosine = self._facing(math.cos(self.facing_angle))
-        self._facing_now = facing
-        failure = self._safety_failure(report)
-        if failure is None and world.events.dropped:
-            failure = "object_dropped"
-        success = failure is None and self._picked and world.holder == "robot" and facing
-        terms = {
-            "pick": -w.pick * pick_distance,
-            "distance": -w.distance * distance if was_picked else 0.0,
-            "facing": -w.facing * (1.0 - cosine),
-            "success": w.success if success else 0.0,
-            "control": -w.control * float(action[:7] @ action[:7]),
-            "collision": -w.collision if failure in ("scene_collision", "human_contact") else 0.0,
-            "ssm": -w.ssm if report.ssm_violation else 0.0,
-            "drop": -w.drop if failure == "object_dropped" else 0.0,
-        }
-        return terms, success, failure
+        # Pepper can only hold the object after the human picked it: no extra success condition
+        terms, success, failure = self._handover_evaluation(
+            report, action, distance_term=was_picked
+        )
+        return {"pick": -self.rewards.pick * pick_distance, **terms}, success, failure
 
     def _task_metrics(self) -> dict[str, Any]:
         assert self.world is not None
