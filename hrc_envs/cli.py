@@ -44,14 +44,22 @@ def _rollout(args: argparse.Namespace) -> int:
         ray_address=args.ray_address,
         env_kwargs=env_kwargs,
     )
-    table = format_table([summarize(results)])
-    print(table)
+    summary = summarize(results)
+    print(format_table([summary]))
+    if "planner" in summary:
+        p = summary["planner"]
+        print(
+            f"planner: {p['solves_per_episode']:.1f} solves per episode; first solve "
+            f"{p['first_solve_iterations']:.0f} iterations, {p['first_solve_time_s']:.1f} s; "
+            f"re-solves {p['resolve_iterations']:.0f} iterations, {p['resolve_time_s']:.1f} s "
+            f"(means); statuses {p['statuses']}"
+        )
     if args.out:
         out = Path(args.out)
         out.parent.mkdir(parents=True, exist_ok=True)
         payload = {
             "command": "hrc-envs " + " ".join(sys.argv[1:]),
-            "summary": summarize(results),
+            "summary": summary,
             "episodes": results_to_json(results),
         }
         out.write_text(json.dumps(payload, indent=2) + "\n")
@@ -64,11 +72,11 @@ def _rollout(args: argparse.Namespace) -> int:
 
         env = gymnasium.make(args.env, render_mode="rgb_array", camera=args.camera, **env_kwargs)
         frames = []
+        controller = make_controller(args.controller)
         try:
             for episode in range(min(args.video_episodes, args.episodes)):
-                frames += run_episode(
-                    env, make_controller(args.controller), episode, record=True
-                ).frames
+                # a planning controller's plan is drawn as translucent ghosts (plan_preview)
+                frames += run_episode(env, controller, episode, record=True).frames
         finally:
             env.close()
         video = Path(args.video)

@@ -500,8 +500,9 @@ class HRCEnv(gym.Env[np.ndarray | dict[str, np.ndarray], np.ndarray]):
             return None
         return self.render_camera(self.camera)
 
-    def render_camera(self, camera: str) -> np.ndarray:
-        """An RGB frame ``[height, width, 3]`` uint8 from any named camera of the scene."""
+    def render_camera(self, camera: str, ghosts: Any = None) -> np.ndarray:
+        """An RGB frame ``[height, width, 3]`` uint8 from any named camera of the scene, with
+        optional translucent :class:`~hrc_envs.envs.rendering.Ghosts` (e.g. a controller's plan)."""
         if self.world is None:
             raise HrcEnvsError("call reset() before render_camera()")
         if camera not in _camera_names():
@@ -509,7 +510,7 @@ class HRCEnv(gym.Env[np.ndarray | dict[str, np.ndarray], np.ndarray]):
                 f"unknown camera {camera!r}; valid: {', '.join(_camera_names())}."
                 + _did_you_mean(camera, _camera_names())
             )
-        return self._renderer.rgb(self.world.model, self.world.data, camera)
+        return self._renderer.rgb(self.world.model, self.world.data, camera, ghosts=ghosts)
 
     def close(self) -> None:
         """Release the renderer and the viewer."""

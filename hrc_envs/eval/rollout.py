@@ -110,6 +110,7 @@ class EpisodeResult:
     forecast_base_error: float
     forecast_angle_error: float
     controller_ms_per_step: float
+    controller_stats: dict[str, Any] = field(default_factory=dict)
     frames: list[np.ndarray] = field(default_factory=list, repr=False, compare=False)
 
 
@@ -139,8 +140,49 @@ def _forecast_errors(
     return float(np.mean(base)), float(np.mean(angle))
 
 
+def _controller_stats(controller: Any) -> dict[str, Any]:
+    """Per-episode planner figures of a controller that records its solves (``solves``)."""
+    solves = getattr(controller, "solves", None)
+    if not solves:
+        return {}
+    return {
+        "solves": len(solves),
+        "iterations": [int(s.iterations) for s in solves],
+        "solve_time_s": [round(float(s.time_s), 3) for s in solves],
+        "statuses": dict(Counter(s.status for s in solves)),
+        "warm_solves": int(sum(bool(s.warm) for s in solves)),
+        "plans_used": int(sum(bool(s.used) for s in solves)),
+    }
+
+
+def _frame(env: Any, controller: Any, step: int, ghosts: bool, ghost_every: int) -> np.ndarray:
+    """The current frame, with the controller's plan drawn as ghosts when it has one."""
+    preview = getattr(controller, "plan_preview", None) if ghosts else None
+    plan = preview() if callable(preview) else None
+    if plan is None:
+        return env.render()
+    from hrc_envs.envs.rendering import plan_ghosts
+
+    shapes = plan_ghosts(
+        plan.human,
+        plan.robot,
+        human_offsets=plan.human_offsets,
+        first=max(0, step - plan.step),
+        every=ghost_every,
+    )
+    base = env.unwrapped
+    return base.render_camera(base.camera, ghosts=shapes)
+
+
 def run_episode(
-    env, controller, episode: int, *, env_id: str = "", record: bool = False
+    env,
+    controller,
+    episode: int,
+    *,
+    env_id: str = "",
+    record: bool = False,
+    ghosts: bool = True,
+    ghost_every: int = 10,
 ) -> EpisodeResult:
     """Run episode ``episode`` of ``env`` with ``controller`` to its end and score it.
 
@@ -148,13 +190,17 @@ def run_episode(
         env: a Gymnasium HRC environment (``gymnasium.make(...)``); ``record`` needs
             ``render_mode="rgb_array"``.
         controller: an object with ``reset(seed, info)`` and ``act(observation, info)``.
+        record: keep a frame per step in ``frames``.
+        ghosts: draw the controller's plan (``controller.plan_preview()``, when it has one) into
+            the recorded frames: the predicted human every ``ghost_every`` plan steps and the
+            robot's planned base and palm paths.
     """
     obs, info = env.reset(seed=episode, options={"episode": episode})
     controller.reset(episode, info)
     humans = [np.array(info["task"]["human_history"][-1])]
     robots = [np.array(info["task"]["robot_state"])]
     forecasts: list[tuple[int, np.ndarray]] = []
-    frames = [env.render()] if record else []
+    frames = [_frame(env, controller, 0, ghosts, ghost_every)] if record else []
     total, steps, think = 0.0, 0, 0.0
     min_distance, contacts, collisions, ssm = math.inf, 0, 0, 0
     last_forecast = None
@@ -176,7 +222,7 @@ def run_episode(
         collisions += bool(report.scene_collisions)
         ssm += bool(report.ssm_violation)
         if record:
-            frames.append(env.render())
+            frames.append(_frame(env, controller, steps, ghosts, ghost_every))
         if terminated or truncated:
             break
     human, robot = np.array(humans), np.array(robots)
@@ -204,6 +250,7 @@ def run_episode(
         forecast_base_error=f_base,
         forecast_angle_error=f_angle,
         controller_ms_per_step=1e3 * think / max(steps, 1),
+        controller_stats=_controller_stats(controller),
         frames=frames,
     )
 
@@ -305,6 +352,7 @@ def summarize(results: Sequence[EpisodeResult]) -> dict[str, Any]:
         return float(values.mean()) if values.size else math.nan
 
     failures = Counter(r.failure or "none" for r in results if not r.success)
+    planner = _planner_summary(results)
     return {
         "env_id": results[0].env_id,
         "controller": results[0].controller,
@@ -324,6 +372,29 @@ def summarize(results: Sequence[EpisodeResult]) -> dict[str, Any]:
         "forecast_angle_error_rad": mean("forecast_angle_error"),
         "controller_ms_per_step": mean("controller_ms_per_step"),
         "failures": dict(failures),
+        **({"planner": planner} if planner else {}),
+    }
+
+
+def _planner_summary(results: Sequence[EpisodeResult]) -> dict[str, Any]:
+    """Solve figures over the episodes of a planning controller (empty for other controllers)."""
+    stats = [r.controller_stats for r in results if r.controller_stats]
+    if not stats:
+        return {}
+    first_it = [s["iterations"][0] for s in stats]
+    first_t = [s["solve_time_s"][0] for s in stats]
+    rest_it = [i for s in stats for i in s["iterations"][1:]]
+    rest_t = [t for s in stats for t in s["solve_time_s"][1:]]
+    statuses: Counter[str] = Counter()
+    for s in stats:
+        statuses.update(s["statuses"])
+    return {
+        "solves_per_episode": float(np.mean([s["solves"] for s in stats])),
+        "first_solve_iterations": float(np.mean(first_it)),
+        "first_solve_time_s": float(np.mean(first_t)),
+        "resolve_iterations": float(np.mean(rest_it)) if rest_it else math.nan,
+        "resolve_time_s": float(np.mean(rest_t)) if rest_t else math.nan,
+        "statuses": dict(statuses),
     }
 
 

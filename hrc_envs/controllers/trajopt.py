@@ -1,0 +1,498 @@
+"""The co-optimisation planner as a model-predictive robot controller (:class:`TrajOptController`).
+
+At reset and every ``replan_every`` steps the controller builds a planning task from the step's
+``info["task"]`` (the human's observed history, Pepper's state, the task's goals and layout; never
+private env fields), solves it with ipopt — warm-started from the previous plan moved forward by the
+executed steps — and then executes the plan's robot controls ``u^R`` step by step, open loop until
+the next re-plan. The planner's controls are in physical units (m/s, rad/s); the env's action is
+the same vector divided by Pepper's limits, plus the hand, which stays closed (in a handover Pepper
+receives the object with a closed hand; opening it anywhere else drops it).
+
+Planning horizon: ``horizon=None`` (default) plans to ``end_margin`` steps before the end of the
+episode (a shrinking horizon: the handover constraint of the task sits at the plan's last step, so
+the handover is planned to happen in time), never shorter than ``min_horizon``; an int plans a fixed
+receding horizon of that many steps.
+
+The latest plan (the predicted human ``[T, 66]`` and Pepper's planned states ``[T, 8]``) is
+available from :meth:`TrajOptController.plan_preview` (the rollout videos draw it as ghosts), and
+every solve is recorded in :attr:`TrajOptController.solves`. In the PettingZoo env
+(:func:`hrc_envs.parallel_env` with ``human_action="controls"``) :meth:`TrajOptController.human_action`
+gives the human agent's action from the same plan.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import torch
+
+from hrc_envs.controllers.base import ACTION_DIM
+from hrc_envs.episodes import Episode
+from hrc_envs.errors import InvalidInputError, UnknownNameError
+from hrc_envs.kinematics.human import STATE_DIM
+from hrc_envs.kinematics.pepper import CONTROL_DIM, PepperKinematics
+from hrc_envs.predict.base import MotionPredictor
+
+__all__ = ["CO_OPTIMISATION", "PlanPreview", "SolveRecord", "TrajOptController", "task_from_state"]
+
+CO_OPTIMISATION: dict[str, tuple[float, float]] = {
+    "ours": (10.0, 10.0),
+    "human_prio": (100.0, 1.0),
+    "robot_prio": (1.0, 100.0),
+}
+"""Co-optimisation methods and their weights (alpha^H, alpha^R): these are warm-started. Every other
+method of :data:`hrc_envs.plan.METHODS` runs through :func:`~hrc_envs.plan.run_method`, cold."""
+
+
+@dataclass(frozen=True)
+class SolveRecord:
+    """One planner call of an episode.
+
+    Attributes:
+        step: the env step at which it was made.
+        horizon: planned steps T.
+        status: the solver's status (``"solved"``, ``"acceptable"``, ``"max_iter"``, ...), or
+            ``"error"`` when the call raised.
+        success: every constraint of the plan holds (``PlanResult.success``).
+        used: whether the controller executes this plan (False: it kept the previous one).
+        warm: whether it was warm-started from the previous plan.
+        iterations: ipopt iterations.
+        time_s: wall time of the call (s).
+        max_violation: largest constraint violation of the plan (m).
+        message: the solver's message or the error.
+    """
+
+    step: int
+    horizon: int
+    status: str
+    success: bool
+    used: bool
+    warm: bool
+    iterations: int
+    time_s: float
+    max_violation: float
+    message: str = ""
+
+
+@dataclass(frozen=True, eq=False)
+class PlanPreview:
+    """The plan the controller is executing, for drawing.
+
+    Attributes:
+        step: env step at which the plan was made (plan row ``i`` is the state at step
+            ``step + i + 1``).
+        human: ``[T, 66]`` the predicted (co-optimised) human states (m, rad).
+        robot: ``[T, 8]`` Pepper's planned states (x, y, yaw, five arm joints).
+        human_offsets: ``[21, 3]`` the participant's segment vectors (for FK).
+        dt: step length (s).
+    """
+
+    step: int
+    human: np.ndarray
+    robot: np.ndarray
+    human_offsets: np.ndarray
+    dt: float
+
+
+def task_from_state(
+    state: dict[str, Any], predictor: MotionPredictor, config: Any = None, **kwargs: Any
+) -> Any:
+    """A :class:`~hrc_envs.plan.PlanningTask` for the situation ``info["task"]`` describes.
+
+    The task kind is ``state["task"]`` (``handover``, ``avoidance``, ``pick_handover``); the human
+    model starts from ``state["human_history"]``, Pepper from ``state["robot_state"]``; avoidance
+    takes ``robot_goal`` and the palm target ``human_palm_target``. A pick-before-handover whose
+    pick already happened (the human holds the object) is planned as a handover.
+
+    Args:
+        state: an env's ``info["task"]``.
+        predictor: the planning predictor (controllable).
+        config: a :class:`~hrc_envs.plan.TaskConfig` (its ``horizon`` is the planned steps).
+        **kwargs: passed to the task builder (``configuration=`` of ``pick_handover``).
+    """
+    from hrc_envs.plan.tasks import TaskConfig, build_task
+
+    if not isinstance(state, dict) or "task" not in state:
+        raise InvalidInputError(
+            "state must be an env's info['task'] dict (with 'task', 'human_history', "
+            f"'robot_state', ...), got {type(state).__name__}"
+        )
+    config = config or TaskConfig()
+    name = str(state["task"])
+    if name not in ("handover", "avoidance", "pick_handover"):
+        raise UnknownNameError(
+            f"task_from_state cannot plan task {name!r}; valid: handover, avoidance, pick_handover"
+        )
+    if name == "pick_handover" and state.get("object_holder") == "human":
+        name = "handover"
+    history = np.asarray(state["human_history"], dtype=float)
+    if history.ndim != 2 or history.shape[1] != STATE_DIM or len(history) < 2:
+        raise InvalidInputError(
+            f"state['human_history'] must be [k >= 2, {STATE_DIM}], got {history.shape}"
+        )
+
+    def optional(key: str) -> np.ndarray | None:
+        value = state.get(key)
+        return None if value is None else np.asarray(value, dtype=float)
+
+    # The builders read history, offsets, layout, Pepper's start and the goals; the recorded
+    # future is unknown here: the last observed frame stands in for it (only its length is read).
+    episode = Episode(
+        task=name,
+        index=int(state.get("episode") or 0),
+        recording="env",
+        start=int(state.get("step") or 0),
+        layout=str(state["layout"]),
+        offsets=np.asarray(state["human_offsets"], dtype=float),
+        history=history,
+        future=np.repeat(history[-1:], config.horizon, axis=0),
+        robot_start=np.asarray(state["robot_state"], dtype=float),
+        robot_goal=optional("robot_goal"),
+        human_goal=optional("human_palm_target"),
+        human_goal_frame=None,
+        object=state.get("object"),
+    )
+    return build_task(name, episode, predictor, config, **kwargs)
+
+
+class TrajOptController:
+    """The planner as MPC: re-plans every ``replan_every`` steps, executes the plan in between.
+
+    Args:
+        method: ``"ours"`` (default; alpha^H = alpha^R = 10), ``"human_prio"``, ``"robot_prio"``
+            (warm-started co-optimisation), or any other name of :data:`hrc_envs.plan.METHODS`
+            (solved cold each time).
+        replan_every: steps (0.05 s each) between solves, >= 1.
+        horizon: planned steps: None = to ``end_margin`` steps before the episode's end (a
+            shrinking horizon), an int = a fixed receding horizon.
+        min_horizon: the shortest plan (steps).
+        end_margin: with ``horizon=None``, the plan ends this many steps before the episode does.
+        max_iter: ipopt iterations per solve (the first, cold solve gets ``first_max_iter``).
+        first_max_iter: iterations of the first solve of an episode (None: ``max_iter``).
+        time_limit: wall-time limit per solve (s).
+        handover_distance: palm-centre distance (m) the planner aims for at the handover (None:
+            half the env's ``handover_distance``, so that the palms end well inside the env's
+            transfer distance).
+        predictor: the planning predictor (None: the shipped controllable ``pvred``).
+        warm_start: warm-start re-solves from the previous plan.
+        seed: seed of the sampling baselines (``method="sample"``).
+        threads: torch threads while planning (None: torch's setting).
+
+    Attributes:
+        solves: :class:`SolveRecord` of every solve of the current episode.
+        name: ``"trajopt"``.
+    """
+
+    name = "trajopt"
+
+    def __init__(
+        self,
+        method: str = "ours",
+        *,
+        replan_every: int = 5,
+        horizon: int | None = None,
+        min_horizon: int = 5,
+        end_margin: int = 2,
+        max_iter: int = 60,
+        first_max_iter: int | None = 150,
+        time_limit: float = 30.0,
+        handover_distance: float | None = None,
+        predictor: MotionPredictor | None = None,
+        warm_start: bool = True,
+        seed: int = 0,
+        threads: int | None = 1,
+    ) -> None:
+        from hrc_envs.plan.methods import METHODS
+
+        if method not in METHODS:
+            import difflib
+
+            close = difflib.get_close_matches(str(method), list(METHODS), n=1)
+            hint = f" Did you mean {close[0]!r}?" if close else ""
+            raise UnknownNameError(
+                f"unknown planning method {method!r}.{hint} Valid: {', '.join(METHODS)}"
+            )
+        ints = (
+            ("replan_every", replan_every, 1),
+            ("min_horizon", min_horizon, 1),
+            ("end_margin", end_margin, 0),
+            ("max_iter", max_iter, 0),
+        )
+        for label, value, lo in ints:
+            if isinstance(value, bool) or not isinstance(value, int) or value < lo:
+                raise InvalidInputError(f"{label} must be an int >= {lo}, got {value!r}")
+        for label, value in (("horizon", horizon), ("first_max_iter", first_max_iter)):
+            if value is not None and (
+                isinstance(value, bool) or not isinstance(value, int) or value < 1
+            ):
+                raise InvalidInputError(f"{label} must be None or an int >= 1, got {value!r}")
+        if not (
+            isinstance(time_limit, int | float) and math.isfinite(time_limit) and time_limit > 0
+        ):
+            raise InvalidInputError(
+                f"time_limit must be a positive number of s, got {time_limit!r}"
+            )
+        if handover_distance is not None and not (
+            isinstance(handover_distance, int | float)
+            and math.isfinite(handover_distance)
+            and handover_distance >= 0
+        ):
+            raise InvalidInputError(
+                f"handover_distance must be None or a distance >= 0 in m, got {handover_distance!r}"
+            )
+        if predictor is not None and not isinstance(predictor, MotionPredictor):
+            raise InvalidInputError(
+                f"predictor must be None (the shipped pvred) or a MotionPredictor, got "
+                f"{type(predictor).__name__}"
+            )
+        if threads is not None and (
+            isinstance(threads, bool) or not isinstance(threads, int) or threads < 1
+        ):
+            raise InvalidInputError(f"threads must be None or an int >= 1, got {threads!r}")
+        self.method = method
+        self.replan_every = replan_every
+        self.horizon = horizon
+        self.min_horizon = min_horizon
+        self.end_margin = end_margin
+        self.max_iter = max_iter
+        self.first_max_iter = first_max_iter
+        self.time_limit = float(time_limit)
+        self.handover_distance = handover_distance
+        self.warm_start = bool(warm_start)
+        self.seed = int(seed)
+        self.threads = threads
+        self._predictor_spec = predictor
+        self._predictor: MotionPredictor | None = None
+        kin = PepperKinematics()
+        self._scale = np.concatenate(
+            [
+                [float(kin.base_speed_limit), float(kin.yaw_rate_limit)],
+                kin.arm_velocity_limit.numpy().astype(float),
+            ]
+        )
+        self.solves: list[SolveRecord] = []
+        self._plan: Any = None  # PlanResult being executed
+        self._plan_step = 0
+        self._plan_problem: Any = None
+        self._preview: PlanPreview | None = None
+        self._offsets: np.ndarray | None = None
+        self._last_control = np.zeros(CONTROL_DIM)
+        self._human_dim = 0
+
+    # ------------------------------------------------------------------ protocol
+
+    def reset(self, seed: int | None, info: dict[str, Any]) -> None:
+        """Start an episode: forget the last plan and plan from ``info["task"]``."""
+        del seed
+        state = self._state(info)
+        self.solves = []
+        self._plan, self._plan_problem, self._preview = None, None, None
+        self._plan_step = int(state.get("step") or 0)
+        self._offsets = np.asarray(state["human_offsets"], dtype=float)
+        self._last_control = np.zeros(CONTROL_DIM)
+        self._replan(state)
+
+    def act(self, observation: Any, info: dict[str, Any]) -> np.ndarray:
+        """The action ``[8]`` in [-1, 1]: the plan's robot control for this step, hand closed."""
+        del observation
+        state = self._state(info)
+        step = int(state.get("step") or 0)
+        if self._plan is None or step - self._plan_step >= self.replan_every:
+            self._replan(state)
+        action = np.zeros(ACTION_DIM, dtype=np.float32)
+        action[7] = 1.0  # hand closed: receive (and never drop) the object
+        control = self._control_at(step)
+        if control is not None:
+            action[:7] = np.clip(control / self._scale, -1.0, 1.0)
+        self._last_control = action[:7].astype(float) * self._scale
+        return action
+
+    def human_action(self, info: dict[str, Any], scale: float = 0.05) -> np.ndarray:
+        """The human agent's action (PettingZoo, ``human_action="controls"``) from the same plan.
+
+        The plan's human controls (planar: base x, y velocity and yaw-rate offsets, per second)
+        are mapped into the controllable predictor's control vector for this step (per frame, as
+        the planner's human model feeds it) and divided by the env's ``human_control_scale``
+        (``scale``), clipped to [-1, 1]. Zeros without a plan. Call it after :meth:`act` of the
+        same step (which re-plans when due).
+
+        Returns:
+            ``[C]`` float32, ``C`` the predictor's ``controls_dim``.
+        """
+        state = self._state(info)
+        step = int(state.get("step") or 0)
+        dim = self._human_dim or self._predictor_controls_dim()
+        out = np.zeros(dim, dtype=np.float32)
+        plan, problem = self._plan, self._plan_problem
+        if plan is None or plan.controls_human is None or problem is None:
+            return out
+        i = step - self._plan_step
+        if not 0 <= i < len(plan.controls_human):
+            return out
+        model = problem.human_model
+        u = torch.as_tensor(plan.controls_human[i : i + 1], dtype=model.dtype) * model.control_scale
+        if model._basis is not None:
+            u = u @ model._basis
+        values = u[0].detach().numpy().astype(float)
+        n = min(dim, values.shape[0])
+        out[:n] = np.clip(values[:n] / max(scale, 1e-12), -1.0, 1.0)
+        return out
+
+    def plan_preview(self) -> PlanPreview | None:
+        """The plan being executed (predicted human, planned robot), or None before any plan."""
+        return self._preview
+
+    # ------------------------------------------------------------------ internals
+
+    @staticmethod
+    def _state(info: dict[str, Any]) -> dict[str, Any]:
+        if not isinstance(info, dict) or not isinstance(info.get("task"), dict):
+            raise InvalidInputError(
+                "TrajOptController needs info['task'] (the env's structured task state); got "
+                f"info keys {sorted(info) if isinstance(info, dict) else type(info).__name__}"
+            )
+        return info["task"]
+
+    def _get_predictor(self) -> MotionPredictor:
+        if self._predictor is None:
+            from hrc_envs.plan.human_model import planning_predictor
+
+            spec = self._predictor_spec
+            if spec is None:
+                from hrc_envs.predict import load_pretrained
+
+                spec = load_pretrained("pvred")
+            self._predictor = planning_predictor(spec)
+        return self._predictor
+
+    def _predictor_controls_dim(self) -> int:
+        return int(self._get_predictor().controls_dim or 0)
+
+    def _plan_horizon(self, state: dict[str, Any]) -> int:
+        if self.horizon is not None:
+            return self.horizon
+        left = int(state.get("horizon", 40)) - int(state.get("step") or 0) - self.end_margin
+        return max(self.min_horizon, left)
+
+    def _control_at(self, step: int) -> np.ndarray | None:
+        if self._plan is None:
+            return None
+        i = step - self._plan_step
+        controls = self._plan.controls_robot
+        if not 0 <= i < len(controls):
+            return None
+        return np.asarray(controls[i], dtype=float)
+
+    def _warm(self, problem: Any, step: int) -> Any:
+        """The previous plan moved to ``step``, fitted to ``problem``'s horizon (or None)."""
+        from hrc_envs.plan.result import WarmStart
+        from hrc_envs.plan.warm import shift_warm_start
+
+        previous, old = self._plan, self._plan_problem
+        if not self.warm_start or previous is None or old is None:
+            return None
+        if previous.warm_start is None or self.method not in CO_OPTIMISATION:
+            return None
+        k = step - self._plan_step
+        if k < 0:
+            return None
+        if old.n == problem.n and old.m == problem.m and old.horizon == problem.horizon:
+            return shift_warm_start(problem, previous, k)
+        xh, xr = old.split(np.asarray(previous.warm_start.x, dtype=float))
+        T = problem.horizon
+
+        def fit(a: np.ndarray | None, zero_tail: bool) -> np.ndarray | None:
+            if a is None:
+                return None
+            a = a[k:]
+            if len(a) == 0:
+                a = np.zeros((0, a.shape[1]))
+            if len(a) < T:
+                fill = np.zeros((T - len(a), a.shape[1]))
+                if not zero_tail and len(a):
+                    fill[:] = a[-1]
+                a = np.concatenate([a, fill])
+            return a[:T]
+
+        human = fit(xh, zero_tail=False) if problem.n_human else None
+        robot = fit(xr, zero_tail=True) if problem.n_robot else None
+        return WarmStart(problem.join(human, robot))
+
+    def _solve(self, state: dict[str, Any], horizon: int) -> tuple[Any, Any, bool]:
+        from hrc_envs.plan.methods import MethodConfig, run_method
+        from hrc_envs.plan.problem import Weights
+        from hrc_envs.plan.solver import SolverOptions, solve
+        from hrc_envs.plan.tasks import TaskConfig
+
+        distance = self.handover_distance
+        if distance is None:
+            distance = 0.5 * float(state.get("handover_distance", 0.1))
+        config = TaskConfig(horizon=horizon, handover_distance=distance)
+        task = task_from_state(state, self._get_predictor(), config)
+        first = self._plan is None
+        iterations = self.first_max_iter if first and self.first_max_iter else self.max_iter
+        options = SolverOptions(max_iter=iterations, max_wall_time=self.time_limit)
+        if self.method not in CO_OPTIMISATION:
+            cfg = MethodConfig(solver=options, seed=self.seed)
+            return run_method(self.method, task, cfg), None, False
+        alpha_h, alpha_r = CO_OPTIMISATION[self.method]
+        problem = task.problem(
+            task.select("human", "robot", "joint"),
+            weights=Weights(alpha_h, alpha_r),
+            robot_previous_control=self._last_control,
+        )
+        step = int(state.get("step") or 0)
+        warm = self._warm(problem, step)
+        result = solve(problem, options, warm=warm, method=self.method)
+        return result, problem, warm is not None
+
+    def _replan(self, state: dict[str, Any]) -> None:
+        """Solve from ``state``; keep the previous plan when the solve fails (never raises)."""
+        step = int(state.get("step") or 0)
+        horizon = self._plan_horizon(state)
+        started = time.perf_counter()
+        if self.threads is not None:
+            threads = torch.get_num_threads()
+            torch.set_num_threads(self.threads)
+        try:
+            result, problem, warm = self._solve(state, horizon)
+        except Exception as error:  # a failed solve must not end the episode
+            self.solves.append(
+                SolveRecord(
+                    step, horizon, "error", False, False, False, 0,
+                    time.perf_counter() - started, math.inf, f"{type(error).__name__}: {error}",
+                )
+            )  # fmt: skip
+            return
+        finally:
+            if self.threads is not None:
+                torch.set_num_threads(threads)
+        usable = bool(
+            np.all(np.isfinite(result.controls_robot))
+            and np.all(np.isfinite(result.robot))
+            and np.all(np.isfinite(result.human))
+            and result.status not in ("failed", "unavailable")
+        )
+        self.solves.append(
+            SolveRecord(
+                step, horizon, result.status, bool(result.success), usable, warm,
+                int(result.iterations), time.perf_counter() - started,
+                float(result.max_violation), str(result.message)[:200],
+            )
+        )  # fmt: skip
+        if not usable:
+            return
+        self._plan, self._plan_problem, self._plan_step = result, problem, step
+        if result.controls_human is not None:
+            self._human_dim = self._predictor_controls_dim()
+        self._preview = PlanPreview(
+            step=step,
+            human=np.asarray(result.human, dtype=float).copy(),
+            robot=np.asarray(result.robot, dtype=float).copy(),
+            human_offsets=np.asarray(state["human_offsets"], dtype=float).copy(),
+            dt=float(state.get("dt", 0.05)),
+        )

@@ -1,0 +1,278 @@
+"""The planner as an MPC controller: protocol, actions, re-planning with warm starts, failed solves,
+plan ghosts in rendered frames, and driving both agents of the PettingZoo env."""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import numpy as np
+import pytest
+import torch
+from test_envs_support import env_kwargs
+
+import hrc_envs.plan.solver as solver_module
+from hrc_envs.controllers import Controller, TrajOptController
+from hrc_envs.controllers.trajopt import PlanPreview, task_from_state
+from hrc_envs.envs import HandoverEnv
+from hrc_envs.envs.parallel import parallel_env
+from hrc_envs.envs.rendering import Ghosts, plan_ghosts
+from hrc_envs.errors import InvalidInputError, UnknownNameError
+from hrc_envs.eval.rollout import run_episode
+from hrc_envs.kinematics.human import PARENTS
+from hrc_envs.kinematics.pepper import PepperKinematics
+from hrc_envs.plan import ipopt_available
+from hrc_envs.predict import build_predictor
+
+pytestmark = pytest.mark.skipif(not ipopt_available(), reason="needs ipopt (cyipopt-wheels)")
+
+ENV_STEPS = 6
+
+
+@functools.lru_cache(maxsize=1)
+def planning_pvred():
+    """A small untrained PVRED with its default (pose-space) controls: the planar basis fits."""
+    torch.manual_seed(0)
+    return build_predictor("pvred", hidden=16, dropout=0.0, recurrent_dropout=0.0).eval()
+
+
+def controller(**extra) -> TrajOptController:
+    kwargs = {"predictor": planning_pvred(), "max_iter": 3, "first_max_iter": 4}
+    return TrajOptController(**{**kwargs, **extra})
+
+
+@pytest.fixture(scope="module")
+def env():
+    e = HandoverEnv(**env_kwargs("handover", "goal", horizon=ENV_STEPS))
+    yield e
+    e.close()
+
+
+def run(env, ctrl, episode: int = 0):
+    obs, info = env.reset(seed=episode, options={"episode": episode})
+    ctrl.reset(episode, info)
+    actions = []
+    for _ in range(ENV_STEPS):
+        action = ctrl.act(obs, info)
+        actions.append(action)
+        obs, _, terminated, truncated, info = env.step(action)
+        if terminated or truncated:
+            break
+    return np.array(actions)
+
+
+def test_trajopt_controller_follows_the_controller_protocol():
+    ctrl = controller()
+    assert isinstance(ctrl, Controller)
+    assert ctrl.name == "trajopt"
+    assert ctrl.plan_preview() is None
+
+
+def test_actions_are_finite_in_range_with_the_hand_closed(env):
+    actions = run(env, controller(replan_every=2))
+    assert actions.shape[1] == 8 and actions.dtype == np.float32
+    assert np.all(np.isfinite(actions))
+    assert np.all(np.abs(actions) <= 1.0)
+    assert np.all(actions[:, 7] == 1.0)  # Pepper receives with a closed hand
+    assert np.abs(actions[:, :7]).max() > 0  # the plan moves the robot
+
+
+def test_replans_every_k_steps_warm_started_and_executes_the_plan(env):
+    ctrl = controller(replan_every=2)
+    obs, info = env.reset(seed=0, options={"episode": 0})
+    ctrl.reset(0, info)
+    executed = []
+    for _ in range(ENV_STEPS):
+        step = info["task"]["step"]
+        action = ctrl.act(obs, info)
+        plan = ctrl._plan
+        expected = np.clip(plan.controls_robot[step - ctrl._plan_step] / ctrl._scale, -1, 1)
+        np.testing.assert_allclose(action[:7], expected, rtol=1e-6, atol=1e-7)
+        executed.append(step)
+        obs, _, terminated, truncated, info = env.step(action)
+        if terminated or truncated:
+            break
+    steps = [s.step for s in ctrl.solves]
+    assert steps == [s for s in executed if s % 2 == 0]
+    assert [s.warm for s in ctrl.solves] == [False] + [True] * (len(steps) - 1)
+    assert ctrl.solves[0].iterations <= 4 and all(s.iterations <= 3 for s in ctrl.solves[1:])
+    assert all(s.iterations >= 1 for s in ctrl.solves)
+    # the shrinking horizon plans to end_margin steps before the episode's end
+    assert [s.horizon for s in ctrl.solves] == [max(5, ENV_STEPS - s - 2) for s in steps]
+
+
+def test_fixed_horizon_uses_the_shifted_warm_start_with_multipliers(env, monkeypatch):
+    seen = []
+    original = solver_module.solve
+
+    def spy(problem, options=None, *, warm=None, **kwargs):
+        seen.append(warm)
+        return original(problem, options, warm=warm, **kwargs)
+
+    monkeypatch.setattr(solver_module, "solve", spy)
+    ctrl = controller(replan_every=3, horizon=5)
+    run(env, ctrl)
+    assert seen[0] is None and len(seen) >= 2
+    assert seen[1].multipliers is not None  # same structure: shift_warm_start's full warm start
+    assert [s.horizon for s in ctrl.solves] == [5] * len(ctrl.solves)
+
+
+def test_a_failed_solve_keeps_the_last_plan_and_never_raises(env, monkeypatch):
+    ctrl = controller(replan_every=2)
+    obs, info = env.reset(seed=0, options={"episode": 0})
+    ctrl.reset(0, info)
+    first = ctrl._plan
+    assert first is not None
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("ipopt exploded")
+
+    monkeypatch.setattr(solver_module, "solve", broken)
+    for _ in range(4):
+        step = info["task"]["step"]
+        action = ctrl.act(obs, info)
+        assert ctrl._plan is first  # still executing the first plan
+        expected = np.clip(first.controls_robot[step] / ctrl._scale, -1, 1)
+        np.testing.assert_allclose(action[:7], expected, rtol=1e-6, atol=1e-7)
+        obs, *_, info = env.step(action)
+    failed = [s for s in ctrl.solves if s.status == "error"]
+    assert len(failed) == 2 and not any(s.used for s in failed)
+    assert "ipopt exploded" in failed[0].message
+
+
+def test_without_any_plan_the_robot_stands_still_with_its_hand_closed(env, monkeypatch):
+    def broken(*args, **kwargs):
+        raise RuntimeError("no solver today")
+
+    monkeypatch.setattr(solver_module, "solve", broken)
+    actions = run(env, controller(replan_every=1))
+    np.testing.assert_array_equal(actions[:, :7], 0.0)
+    np.testing.assert_array_equal(actions[:, 7], 1.0)
+
+
+def test_same_seed_gives_the_same_actions(env):
+    np.testing.assert_array_equal(
+        run(env, controller(replan_every=3)), run(env, controller(replan_every=3))
+    )
+
+
+def test_bad_arguments_name_what_is_valid():
+    with pytest.raises(UnknownNameError, match="ours"):
+        TrajOptController("our")
+    with pytest.raises(InvalidInputError, match="replan_every"):
+        TrajOptController(replan_every=0)
+    with pytest.raises(InvalidInputError, match="horizon"):
+        TrajOptController(horizon=0)
+    with pytest.raises(InvalidInputError, match="time_limit"):
+        TrajOptController(time_limit=-1.0)
+    with pytest.raises(InvalidInputError, match="info\\['task'\\]"):
+        controller().reset(0, {})
+    with pytest.raises(UnknownNameError, match="valid: handover, avoidance"):
+        task_from_state({"task": "juggling"}, planning_pvred())
+
+
+def test_plan_preview_holds_the_predicted_human_and_the_robot_plan(env):
+    ctrl = controller(replan_every=2)
+    _, info = env.reset(seed=0, options={"episode": 1})
+    ctrl.reset(1, info)
+    preview = ctrl.plan_preview()
+    assert isinstance(preview, PlanPreview)
+    T = ctrl.solves[0].horizon
+    assert preview.step == 0
+    assert preview.human.shape == (T, 66) and preview.robot.shape == (T, 8)
+    assert np.all(np.isfinite(preview.human)) and np.all(np.isfinite(preview.robot))
+    np.testing.assert_allclose(preview.robot, ctrl._plan.robot)
+
+
+def test_plan_ghosts_draw_a_skeleton_per_pose_and_the_robot_paths():
+    T = 9
+    human = np.zeros((T, 66))
+    human[:, 0] = np.linspace(0, 1, T)
+    robot = np.zeros((T, 8))
+    robot[:, 0] = np.linspace(1, 2, T)
+    robot[:, 3:] = PepperKinematics().home_arm.numpy()
+    ghosts = plan_ghosts(human, robot, first=2, every=3)
+    poses = len(range(2, T, 3)) + (0 if (T - 1 - 2) % 3 == 0 else 1)
+    bones = sum(p >= 0 for p in PARENTS)
+    future = T - 2
+    assert len(ghosts.capsules) == poses * bones + (future - 1)  # bones + palm path segments
+    assert len(ghosts.spheres) == future + len(range(0, future, 2)) + 1
+    assert np.all(ghosts.capsule_rgba[:, 3] < 1) and np.all(ghosts.sphere_rgba[:, 3] < 1)
+    assert plan_ghosts(human, robot, first=T).count == 0
+    with pytest.raises(InvalidInputError, match="every"):
+        plan_ghosts(human, robot, every=0)
+    with pytest.raises(InvalidInputError, match="spheres"):
+        Ghosts(spheres=np.zeros((2, 2)))
+
+
+def _project(model, data, camera: str, point: np.ndarray, width: int, height: int):
+    cam = model.camera(camera).id
+    pos, rot = data.cam_xpos[cam], data.cam_xmat[cam].reshape(3, 3)
+    local = rot.T @ (point - pos)  # camera frame: x right, y up, looking along -z
+    f = 0.5 * height / math.tan(math.radians(model.cam_fovy[cam]) / 2)
+    return 0.5 * width + f * local[0] / -local[2], 0.5 * height - f * local[1] / -local[2]
+
+
+WIDTH, HEIGHT = 240, 180
+
+
+@pytest.fixture(scope="module")
+def render_env():
+    e = HandoverEnv(
+        **env_kwargs("handover", "goal", horizon=3),
+        render_mode="rgb_array",
+        camera="top",
+        width=WIDTH,
+        height=HEIGHT,
+    )
+    yield e
+    e.close()
+
+
+def test_ghosts_change_the_frame_only_around_where_they_are(render_env):
+    env = render_env
+    env.reset(seed=0, options={"episode": 0})
+    world = env.world
+    plain = env.render_camera("top")
+    np.testing.assert_array_equal(plain, env.render_camera("top", ghosts=Ghosts()))
+    target = np.array([0.0, -1.6, 0.8])  # open floor south of the table, in view
+    ghost = Ghosts(spheres=target[None], sphere_radius=[0.1], sphere_rgba=[[1, 0, 1, 0.5]])
+    drawn = env.render_camera("top", ghosts=ghost)
+    changed = np.abs(drawn.astype(int) - plain.astype(int)).sum(-1) > 30
+    assert changed.sum() > 20
+    u, v = _project(world.model, world.data, "top", target, WIDTH, HEIGHT)
+    rows, cols = np.nonzero(changed)
+    assert abs(cols.mean() - u) < 6 and abs(rows.mean() - v) < 6
+    assert np.mean(np.hypot(cols - u, rows - v) < 30) > 0.9  # (a faint shadow falls beside it)
+    far = Ghosts(spheres=[[0.0, 0.0, 40.0]], sphere_radius=[0.1], sphere_rgba=[[1, 0, 1, 0.5]])
+    np.testing.assert_array_equal(plain, env.render_camera("top", ghosts=far))
+
+
+def test_recorded_rollout_frames_show_the_plan_as_ghosts(render_env):
+    ctrl = controller(replan_every=2)
+    result = run_episode(render_env, ctrl, 0, record=True)
+    assert len(result.frames) == result.steps + 1
+    plain = render_env.render()  # the same final state without ghosts
+    assert np.abs(result.frames[-1].astype(int) - plain.astype(int)).sum() > 0
+    assert result.controller_stats["solves"] == len(ctrl.solves) >= 2
+    assert result.controller_stats["warm_solves"] == len(ctrl.solves) - 1
+
+
+def test_in_the_pettingzoo_env_it_drives_both_agents():
+    kwargs = env_kwargs("handover", "optimized", horizon=4)
+    kwargs.pop("human")
+    kwargs["predictor"] = planning_pvred()  # the human agent's predictor is the planner's
+    penv = parallel_env("handover", "controls", **kwargs)
+    ctrl = controller(replan_every=2)
+    observations, infos = penv.reset(seed=0, options={"episode": 0})
+    ctrl.reset(0, infos["robot"])
+    space = penv.action_space("human")
+    human_actions = []
+    while penv.agents:
+        robot = ctrl.act(observations["robot"], infos["robot"])
+        human = ctrl.human_action(infos["human"], scale=penv.human_control_scale)
+        assert human.shape == space.shape and space.contains(human)
+        human_actions.append(human)
+        observations, _, _, _, infos = penv.step({"robot": robot, "human": human})
+    assert np.abs(np.array(human_actions)).max() > 0  # the plan's human controls reach the agent
+    penv.close()
