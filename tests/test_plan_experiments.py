@@ -104,3 +104,17 @@ def test_an_unknown_predictor_is_a_clear_error(tmp_path, capsys) -> None:  # typ
     )
     assert code == 2
     assert "neither an architecture" in capsys.readouterr().err
+
+
+def test_a_time_budget_keeps_the_first_whole_episodes_of_every_variant() -> None:
+    from hrc_envs.plan.experiments import episodes_done
+
+    episodes = toy_episodes("handover", 3)
+    config = ExperimentConfig(
+        method=MethodConfig(solver=SolverOptions(max_iter=2)), time_budget_s=0.0
+    )
+    result = run_sweep(episodes, build_predictor("zerovel"), (1.0, 100.0), config=config)
+    assert episodes_done(result.rows) == 1  # the budget is spent after the first episode
+    assert {r["episode"] for r in result.rows} == {episodes[0].index}
+    assert sorted(r["alpha_robot"] for r in result.rows) == [1.0, 100.0]
+    assert {r["method"] for r in result.rows} == {"alpha_R=1", "alpha_R=100"}

@@ -83,6 +83,18 @@ def test_bounds_are_peppers_velocity_limits_and_the_human_is_free(human) -> None
     np.testing.assert_allclose(lo, -hi)
 
 
+def test_a_per_control_human_bound_is_tiled_over_the_horizon(human) -> None:  # type: ignore[no-untyped-def]
+    p = Problem(human, START, human_bound=(1.0, 2.0, 3.0))
+    lo, hi = p.bounds()
+    np.testing.assert_allclose(hi[: p.n_human].reshape(T, 3), np.tile([1.0, 2.0, 3.0], (T, 1)))
+    np.testing.assert_allclose(lo[: p.n_human], -hi[: p.n_human])
+    scalar = Problem(human, START, human_bound=0.5)
+    assert np.all(scalar.bounds()[1][: scalar.n_human] == 0.5)
+    for bad in ((1.0, 2.0), (1.0, -1.0, 1.0), 0.0):
+        with pytest.raises(InvalidInputError, match="human_bound"):
+            Problem(human, START, human_bound=bad)
+
+
 def test_shift_moves_the_plan_and_stops_the_robot_at_the_end(human) -> None:  # type: ignore[no-untyped-def]
     p = Problem(human, START)
     xh = np.arange(T * 3, dtype=float).reshape(T, 3)

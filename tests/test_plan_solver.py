@@ -92,6 +92,42 @@ def test_a_warm_start_needs_fewer_iterations_than_a_cold_one() -> None:
     assert warm.iterations < cold.iterations
 
 
+def test_opposite_linear_rows_are_paired_into_two_sided_rows() -> None:
+    a, b = np.array([1.0, 0.0, -2.0]), np.array([0.0, 3.0, 0.0])
+    kept, partner = solver_module._pair_rows(np.stack([a, b, -a, a, np.zeros(3), np.zeros(3)]))
+    assert kept.tolist() == [0, 1, 3, 4]
+    assert partner.tolist() == [2, -1, -1, 5]
+
+
+def test_arm_limits_become_two_sided_rows_with_the_same_feasible_set_and_multipliers() -> None:
+    """Pepper's arm limits reach ipopt as one two-sided row per joint and step: the feasible set
+    and the multipliers (of the active side) are the problem's."""
+    kin = PepperKinematics()
+    problem = _reach(0.3)
+    cb = solver_module._IpoptCallbacks(problem, deadline=np.inf, increments=True)
+    m_arm = 2 * 5 * problem.horizon
+    assert cb.m == problem.m - m_arm // 2 + cb.inc.bounded.size
+    rng = np.random.default_rng(0)
+    lam = np.zeros(problem.m)
+    lam[-m_arm // 2 :] = rng.uniform(0.0, 1.0, m_arm // 2)  # upper-limit rows active
+    lower, upper_m = np.zeros(problem.n), np.zeros(problem.n)
+    back, _, _ = cb.problem_multipliers(cb.ipopt_multipliers(lam, lower, upper_m))
+    np.testing.assert_allclose(back, lam)
+    # each merged row holds exactly where both of its problem rows hold
+    x = np.zeros(problem.n)
+    x[problem.n_human + 2 :: 7] = float(kin.arm_velocity_limit[0])  # joint 0 at full speed
+    v = cb.inc.to_z(x)
+    g = problem.constraint_values(x)
+    m_nl = problem.evaluator.nonlinear_rows.size
+    merged = cb.constraints(v)[m_nl : m_nl + cb._kept.size]
+    cl, cu = (b[m_nl : m_nl + cb._kept.size] for b in cb.bounds_g())
+    lin = problem.evaluator.linear_rows
+    holds = (g[lin[cb._kept]] <= 1e-12) & (g[lin[cb._partner]] <= 1e-12)
+    assert (cb._partner >= 0).all()
+    np.testing.assert_array_equal((merged >= cl - 1e-12) & (merged <= cu + 1e-12), holds)
+    assert 0 < holds.sum() < holds.size  # joint 0 passes its upper limit late in the horizon
+
+
 def test_missing_ipopt_raises_an_error_naming_the_package(monkeypatch) -> None:  # type: ignore[no-untyped-def]
     monkeypatch.setattr(solver_module, "ipopt_available", lambda: False)
     with pytest.raises(SolverUnavailableError, match="cyipopt-wheels"):

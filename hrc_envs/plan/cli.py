@@ -102,6 +102,7 @@ def plan_command(args: argparse.Namespace) -> int:
             seed=args.seed,
         ),
         progress=not args.quiet,
+        time_budget_s=args.time_budget,
     )
     episodes = _episodes(args, ex.EXPERIMENTS[name])
     described: list[str] = []
@@ -138,7 +139,14 @@ def plan_command(args: argparse.Namespace) -> int:
             f"data_dir={str(args.data) if args.data else 'default synthetic dataset'})"
         )
     )
-    header = [f"- episodes: {len(episodes)}, {source}", *described]
+    done = ex.episodes_done(result.rows)
+    count = f"{len(episodes)}"
+    if done < len(episodes):
+        count = (
+            f"{done} of {len(episodes)} (the first {done} of the list: the time budget of "
+            f"{args.time_budget:g} s was spent)"
+        )
+    header = [f"- episodes: {count}, {source}", *described]
     # hrc-envs's own main parses sys.argv[1:] (starting with "plan"); main() below sets argv
     words = args.argv if args.argv else sys.argv[1:]
     command = "hrc-envs " + " ".join(shlex.quote(a) for a in words)
@@ -188,6 +196,11 @@ def add_plan_commands(subparsers: Any) -> argparse.ArgumentParser:
         p.add_argument("--time-limit", type=float, default=30.0, help="seconds per solve")
         p.add_argument("--samples", type=int, default=100, help="predictions of 'sample'")
         p.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
+        p.add_argument(
+            "--time-budget", type=float, default=None, metavar="SECONDS",
+            help="start no further episode after this many seconds (the table then holds the "
+            "first episodes of the list, and says so)",
+        )  # fmt: skip
         p.add_argument("--quiet", action="store_true", help="no per-episode lines")
         if name in ("goal", "collision"):
             p.add_argument(

@@ -82,7 +82,9 @@ class Problem:
         robot_kinematics: Pepper FK and limits (default: the shipped model).
         dt: step (s).
         epsilon: the metric's ``||u||²`` weight.
-        human_bound: bound on ``|x^H|`` (per-second units), None for free.
+        human_bound: bound on ``|x^H|`` (per-second units): one number for every control, or
+            one per control (``[C_H]``, e.g. ``(1.0, 1.0, 1.5)`` for the planar controls: m/s,
+            m/s, rad/s), None for free.
         arm_limits: add Pepper's arm joint limits (when the robot is optimised).
     """
 
@@ -101,7 +103,7 @@ class Problem:
         robot_kinematics: PepperKinematics | None = None,
         dt: float = 0.05,
         epsilon: float = DEFAULT_EPSILON,
-        human_bound: float | None = None,
+        human_bound: float | Sequence[float] | None = None,
         arm_limits: bool = True,
     ) -> None:
         weights = Weights() if weights is None else weights
@@ -153,6 +155,14 @@ class Problem:
         self.robot_controls_fixed = fixed_r
         prev = np.zeros(CONTROL_DIM) if robot_previous_control is None else robot_previous_control
         self.robot_previous_control = np.asarray(prev, dtype=np.float64).reshape(CONTROL_DIM)
+        if human_bound is not None:
+            hb = np.asarray(human_bound, dtype=np.float64).reshape(-1)
+            if hb.size not in (1, max(1, self.human_dim)) or not bool(np.all(hb > 0)):
+                raise InvalidInputError(
+                    f"human_bound must be a positive number or {self.human_dim} positive numbers "
+                    f"(one per human control), got {human_bound!r}"
+                )
+            human_bound = hb if hb.size > 1 else float(hb[0])
         self.human_bound = human_bound
         cons = list(constraints)
         for c in cons:
@@ -235,9 +245,13 @@ class Problem:
         return np.zeros(self.n)
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        """Variable bounds ``(lower [n], upper [n])``: Pepper's velocity limits; human free."""
-        hb = INF if self.human_bound is None else float(self.human_bound)
-        lo_h = np.full(self.n_human, -hb)
+        """Variable bounds ``(lower [n], upper [n])``: Pepper's velocity limits; the human's
+        ``human_bound`` (free when None)."""
+        if self.human_bound is None or not self.n_human:
+            lo_h = np.full(self.n_human, -INF)
+        else:
+            per_control = np.broadcast_to(np.asarray(self.human_bound, float), (self.human_dim,))
+            lo_h = -np.tile(per_control, self.horizon)
         kin = self.robot_kinematics
         limit = np.concatenate(
             [

@@ -74,7 +74,10 @@ class SolverOptions:
         max_wall_time: wall-time limit (s).
         tol: ipopt's overall tolerance (scaled KKT error) for a "solved" stop.
         constr_viol_tol: allowed constraint violation (m: the constraints are distances), used by
-            ipopt and for ``PlanResult.success``.
+            ipopt and for ``PlanResult.success``. The default 5 mm is half the slack of the
+            success criteria (collisions are judged with 1 cm slack; the goal and handover
+            constraints keep half of their thresholds as tolerance): a plan within it passes
+            them, and ipopt stops sooner than at 1 mm.
         acceptable_tol, acceptable_iter, acceptable_obj_change_tol: ipopt's "acceptable" stop:
             feasible within ``constr_viol_tol`` (and complementary), scaled KKT error below
             ``acceptable_tol`` and a relative objective change below
@@ -82,7 +85,9 @@ class SolverOptions:
             quasi-Newton Hessian of a network's Lagrangian the dual infeasibility often stalls
             (at 1e-2, or far above when multipliers grow) while the plan no longer changes, so
             the default ``acceptable_tol`` does not look at it: a feasible plan whose objective
-            has stopped moving is returned instead of running into the iteration limit.
+            has stopped moving (by less than 1 % over three iterations, by default) is returned
+            instead of running into the iteration limit. On validation handovers this took the
+            median cold solve from about 150 iterations (most at the limit) to about 50.
         hessian_memory: L-BFGS memory (``limited_memory_max_history``).
         mu_strategy: ipopt's barrier update (``"adaptive"`` or ``"monotone"``).
         warm_mu_init: initial barrier parameter for warm starts.
@@ -98,10 +103,10 @@ class SolverOptions:
     max_iter: int = 200
     max_wall_time: float = 60.0
     tol: float = 1e-4
-    constr_viol_tol: float = 1e-3
+    constr_viol_tol: float = 5e-3
     acceptable_tol: float = 1e10
     acceptable_iter: int = 3
-    acceptable_obj_change_tol: float = 1e-4
+    acceptable_obj_change_tol: float = 1e-2
     hessian_memory: int = 10
     mu_strategy: Literal["adaptive", "monotone"] = "adaptive"
     warm_mu_init: float = 1e-3
@@ -249,9 +254,36 @@ class _Increments:
         return out
 
 
+def _pair_rows(matrix: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Rows of ``matrix`` grouped in pairs ``J_b = -J_a`` (a lower and an upper bound of the same
+    affine function, like Pepper's arm limits): ``(kept [k], partner [k])``, partner -1 if none."""
+    seen: dict[bytes, int] = {}
+    kept: list[int] = []
+    partner: list[int] = []
+    slot: dict[int, int] = {}
+    for i, row in enumerate(np.asarray(matrix, dtype=float)):
+        row = row + 0.0  # -0.0 -> 0.0
+        mate = seen.pop((-row + 0.0).tobytes(), None)
+        if mate is not None and partner[slot[mate]] < 0:
+            partner[slot[mate]] = i
+            continue
+        slot[i] = len(kept)
+        kept.append(i)
+        partner.append(-1)
+        seen.setdefault(row.tobytes(), i)
+    return np.asarray(kept, dtype=int), np.asarray(partner, dtype=int)
+
+
 class _IpoptCallbacks:
     """The object cyipopt calls. Variables are increments ``z`` (see :class:`_Increments`) or the
-    controls themselves; every evaluation goes through the problem's evaluator."""
+    controls themselves; every evaluation goes through the problem's evaluator.
+
+    With increments, ipopt's rows are: the nonlinear rows (evaluator order), the linear rows with
+    each pair of opposite rows (``lower - q <= 0`` and ``q - upper <= 0``) merged into one
+    two-sided row ``J x`` (half the rows and nonzeros of Pepper's arm limits), then the rows of the
+    finite variable bounds. :meth:`problem_multipliers` and :meth:`ipopt_multipliers` map
+    multipliers between this layout and the problem's rows.
+    """
 
     def __init__(self, problem: Problem, deadline: float, increments: bool) -> None:
         self.problem = problem
@@ -263,30 +295,77 @@ class _IpoptCallbacks:
         if self.inc is None:
             return
         ev, inc = self.ev, self.inc
+        m_nl = ev.nonlinear_rows.size
+        kept, partner = _pair_rows(ev.linear_matrix)
+        self._kept, self._partner = kept, partner
+        g0 = ev.linear_offset
+        paired = partner >= 0
+        self._cl = np.concatenate(
+            [
+                np.full(m_nl, -INF),
+                np.where(paired, g0[np.where(paired, partner, 0)], -INF),
+                inc.lb,
+            ]
+        )
+        self._cu = np.concatenate([np.zeros(m_nl), -g0[kept], inc.ub])
+        self._m_lin = kept.size
         # structure: nonlinear rows block-dense, linear rows (constant), bound rows
         rows, cols = [], []
         start = 0
-        self._nl_take: list[np.ndarray] = []
         for count, c_cols in ev.nonlinear_blocks:
-            r = ev.nonlinear_rows[start : start + count]
-            rows.append(np.repeat(r, c_cols.size))
+            rows.append(np.repeat(np.arange(start, start + count), c_cols.size))
             cols.append(np.tile(c_cols, count))
             start += count
-        self._lin_z = inc.pull(ev.linear_matrix)
-        lin_r, lin_c = np.nonzero(self._lin_z)
-        self._lin_nz = (lin_r, lin_c)
-        rows.append(ev.linear_rows[lin_r])
+        self._lin_J = ev.linear_matrix[kept]
+        lin_z = inc.pull(self._lin_J)
+        lin_r, lin_c = np.nonzero(lin_z)
+        rows.append(m_nl + lin_r)
         cols.append(lin_c)
-        rows.append(ev.m + inc.bound_rows)
+        rows.append(m_nl + kept.size + inc.bound_rows)
         cols.append(inc.bound_cols)
         self._rows = np.concatenate(rows).astype(int)
         self._cols = np.concatenate(cols).astype(int)
-        self._lin_values = self._lin_z[self._lin_nz]
+        self._lin_values = lin_z[lin_r, lin_c]
         self._bound_values = inc.bound_values
 
     @property
     def m(self) -> int:
-        return self.ev.m + (0 if self.inc is None else self.inc.bounded.size)
+        if self.inc is None:
+            return self.ev.m
+        return self.ev.nonlinear_rows.size + self._m_lin + self.inc.bounded.size
+
+    def bounds_g(self) -> tuple[np.ndarray, np.ndarray]:
+        """ipopt's ``(cl, cu)`` of the increments layout."""
+        return self._cl, self._cu
+
+    def problem_multipliers(self, mult: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """ipopt's ``mult_g`` (increments layout) as ``(rows [m], lower [n], upper [n])``."""
+        assert self.inc is not None
+        ev, n = self.ev, self.problem.n
+        m_nl = ev.nonlinear_rows.size
+        lam = np.zeros(ev.m)
+        lam[ev.nonlinear_rows] = mult[:m_nl]
+        lin = mult[m_nl : m_nl + self._m_lin]
+        lam[ev.linear_rows[self._kept]] = np.maximum(lin, 0.0)
+        paired = self._partner >= 0
+        lam[ev.linear_rows[self._partner[paired]]] = np.maximum(-lin[paired], 0.0)
+        lam_b = mult[m_nl + self._m_lin :]
+        lower, upper = np.zeros(n), np.zeros(n)
+        lower[self.inc.bounded] = np.maximum(-lam_b, 0.0)
+        upper[self.inc.bounded] = np.maximum(lam_b, 0.0)
+        return lam, lower, upper
+
+    def ipopt_multipliers(
+        self, lam: np.ndarray, lower: np.ndarray, upper: np.ndarray
+    ) -> np.ndarray:
+        """The inverse of :meth:`problem_multipliers` (ipopt's ``lagrange`` for a warm start)."""
+        assert self.inc is not None
+        ev = self.ev
+        lin = lam[ev.linear_rows[self._kept]].copy()
+        paired = self._partner >= 0
+        lin[paired] -= lam[ev.linear_rows[self._partner[paired]]]
+        b = self.inc.bounded
+        return np.concatenate([lam[ev.nonlinear_rows], lin, upper[b] - lower[b]])
 
     def _x(self, v: np.ndarray) -> np.ndarray:
         return v if self.inc is None else self.inc.to_x(v)
@@ -312,7 +391,9 @@ class _IpoptCallbacks:
         def values() -> np.ndarray:
             x = self._x(v)
             g = self.ev.values(x)
-            return g if self.inc is None else np.concatenate([g, x[self.inc.bounded]])
+            if self.inc is None:
+                return g
+            return np.concatenate([g[self.ev.nonlinear_rows], self._lin_J @ x, x[self.inc.bounded]])
 
         return self._guard(values)
 
@@ -350,11 +431,10 @@ def _solve_ipopt(
     lb, ub = problem.bounds()
     if cb.inc is not None:
         v0 = cb.inc.to_z(x0)
+        cl, cu = cb.bounds_g()
         nlp = cyipopt.Problem(
-            n=n, m=m, problem_obj=cb, lb=np.full(n, -INF), ub=np.full(n, INF),
-            cl=np.concatenate([np.full(problem.m, -INF), cb.inc.lb]),
-            cu=np.concatenate([np.zeros(problem.m), cb.inc.ub]),
-        )  # fmt: skip
+            n=n, m=m, problem_obj=cb, lb=np.full(n, -INF), ub=np.full(n, INF), cl=cl, cu=cu
+        )
     else:
         v0 = x0
         nlp = cyipopt.Problem(
@@ -393,8 +473,7 @@ def _solve_ipopt(
         lower = np.zeros(n) if warm.lower is None else np.asarray(warm.lower, dtype=float)
         upper = np.zeros(n) if warm.upper is None else np.asarray(warm.upper, dtype=float)
         if cb.inc is not None:
-            b = cb.inc.bounded
-            kwargs["lagrange"] = np.concatenate([lam, upper[b] - lower[b]])
+            kwargs["lagrange"] = cb.ipopt_multipliers(lam, lower, upper)
         else:
             kwargs.update(lagrange=lam, zl=lower, zu=upper)
     opts.update(options.extra)
@@ -410,11 +489,8 @@ def _solve_ipopt(
     message = msg.decode() if isinstance(msg, bytes) else str(msg)
     mult = np.asarray(info["mult_g"], dtype=float)
     if cb.inc is not None:
-        lam_b = mult[problem.m :]
-        lower, upper = np.zeros(n), np.zeros(n)
-        lower[cb.inc.bounded] = np.maximum(-lam_b, 0.0)
-        upper[cb.inc.bounded] = np.maximum(lam_b, 0.0)
-        ws = WarmStart(x, mult[: problem.m].copy(), lower, upper)
+        lam, lower, upper = cb.problem_multipliers(mult)
+        ws = WarmStart(x, lam, lower, upper)
     else:
         ws = WarmStart(
             x, mult, np.asarray(info["mult_x_L"], dtype=float),

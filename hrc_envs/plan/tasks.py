@@ -98,6 +98,14 @@ class TaskConfig:
             handovers with a trained PVRED need.
         human_controls_dim, placement: see ``human_controls``; the placement defaults to the
             predictor's (``fd_input`` for PVRED).
+        human_bound: box on the human's controls (per-second units, see
+            :class:`~hrc_envs.plan.problem.Problem`): a number, or one per control (planar:
+            m/s, m/s, rad/s, *offsets* to the predicted motion); None (default) leaves them free.
+            Measured on validation handovers, the box ``(1.0, 1.0, 1.5)`` (brisk walking, a
+            quarter turn per second) made ipopt fail on 2 of 3 episodes it solved unbounded
+            (the box's rows are dense in the increments ipopt iterates on), while the unbounded
+            plans stayed within walking speed (largest offset 1.7, human base at most 2.6 m in
+            2 s, 1.3 m/s), so the default leaves the human free and lets ``alpha^H`` limit it.
         dtype: computation dtype.
     """
 
@@ -118,6 +126,7 @@ class TaskConfig:
     human_controls: str | None = "planar"
     human_controls_dim: int | None = None
     placement: str | None = None
+    human_bound: float | tuple[float, ...] | None = None
     dtype: torch.dtype = torch.float64
 
 
@@ -201,6 +210,7 @@ class PlanningTask:
             robot_previous_control=robot_previous_control,
             human_kinematics=self.human_kinematics,
             robot_kinematics=self.robot_kinematics,
+            human_bound=self.config.human_bound if optimize_human else None,
         )
 
 

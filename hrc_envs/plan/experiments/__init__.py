@@ -5,6 +5,7 @@ from __future__ import annotations
 from hrc_envs.plan.experiments.common import (
     ExperimentConfig,
     ExperimentResult,
+    episodes_done,
     markdown_table,
     smoothness,
     summarise,
@@ -43,6 +44,7 @@ __all__ = [
     "HORIZONS_S",
     "ExperimentConfig",
     "ExperimentResult",
+    "episodes_done",
     "markdown_table",
     "prediction_errors",
     "run_avoidance",

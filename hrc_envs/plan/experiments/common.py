@@ -19,6 +19,7 @@ from hrc_envs.plan.tasks import TaskConfig
 __all__ = [
     "ExperimentConfig",
     "ExperimentResult",
+    "episodes_done",
     "markdown_table",
     "smoothness",
     "summarise",
@@ -37,12 +38,27 @@ class ExperimentConfig:
         method: solver and baseline settings.
         criteria: success thresholds.
         progress: print one line per episode and method.
+        time_budget_s: wall time (s) after which no further episode is started (None: no
+            limit). The episodes run in list order, so a run cut by the budget holds the first
+            ``k`` episodes of the same seeded list; :func:`episodes_done` counts them.
     """
 
     task: TaskConfig = field(default_factory=TaskConfig)
     method: MethodConfig = field(default_factory=MethodConfig)
     criteria: SuccessCriteria = field(default_factory=SuccessCriteria)
     progress: bool = False
+    time_budget_s: float | None = None
+
+    def out_of_time(self, started: float) -> bool:
+        """Whether the time budget, counted from ``started`` (``time.perf_counter()``), is spent."""
+        import time
+
+        return self.time_budget_s is not None and time.perf_counter() - started > self.time_budget_s
+
+
+def episodes_done(rows: Iterable[dict[str, Any]]) -> int:
+    """How many distinct episodes the rows of an experiment cover."""
+    return len({row["episode"] for row in rows})
 
 
 @dataclass(frozen=True, eq=False)

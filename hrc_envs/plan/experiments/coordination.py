@@ -81,24 +81,49 @@ def _plan(
     name: str,
     builder_kwargs: dict[str, Any] | None = None,
     extra: dict[str, Any] | None = None,
+    variants: Sequence[tuple[dict[str, Any], dict[str, Any]]] | None = None,
 ) -> list[dict[str, Any]]:
+    """Every method on every episode; episodes outermost, so that a time budget
+    (:attr:`ExperimentConfig.time_budget_s`) keeps whole episodes of every method and variant.
+
+    ``variants``: ``(builder_kwargs, extra)`` pairs run in turn on each episode (the sweep's
+    weights, pick-handover's configurations); default one variant of ``builder_kwargs``/``extra``.
+    """
     model = planning_predictor(predictor, config.task.dtype)
+    runs = variants if variants is not None else [(builder_kwargs or {}, extra or {})]
     rows = []
+    started_all = time.perf_counter()
     for episode in episodes:
-        task = builder(episode, model, config.task, **(builder_kwargs or {}))
-        for label, method in methods:
-            started = time.perf_counter()
-            result = method(task, config.method)
-            row = _row(task, result, label, started)
-            row.update(score(task, result))
-            row.update(extra or {})
-            rows.append(row)
-            if config.progress:
-                print(
-                    f"{name} {label} episode {episode.index}: success={row['success']} "
-                    f"({result.status}, {result.iterations} it, {row['solve_time_s']:.2f} s)"
-                )
+        if rows and config.out_of_time(started_all):
+            break
+        for kwargs, more in runs:
+            task = builder(episode, model, config.task, **kwargs)
+            for label, method in methods:
+                label = label.format(**more)
+                method = method(**more) if isinstance(method, _PerVariant) else method
+                started = time.perf_counter()
+                result = method(task, config.method)
+                row = _row(task, result, label, started)
+                row.update(score(task, result))
+                row.update(more)
+                rows.append(row)
+                if config.progress:
+                    print(
+                        f"{name} {label} episode {episode.index}: success={row['success']} "
+                        f"({result.status}, {result.iterations} it, {row['solve_time_s']:.2f} s)",
+                        flush=True,
+                    )
     return rows
+
+
+class _PerVariant:
+    """A method made per variant from its ``extra`` values (the sweep's weighting)."""
+
+    def __init__(self, make: Any) -> None:
+        self.make = make
+
+    def __call__(self, **extra: Any) -> Any:
+        return self.make(**extra)
 
 
 def _methods(names: Sequence[str]) -> list[tuple[str, Any]]:
@@ -214,13 +239,15 @@ def run_sweep(
         if task == "handover"
         else (avoidance_task, _avoid_score(config))
     )
-    rows: list[dict[str, Any]] = []
-    for alpha in alphas_robot:
-        method = weighted(alpha_human, alpha)
-        rows += _plan(
-            builder, episodes, predictor, [(f"alpha_R={alpha:g}", method)], config, score,
-            "sweep", extra={"alpha_robot": float(alpha), "alpha_human": float(alpha_human)},
-        )  # fmt: skip
+    per_alpha = _PerVariant(lambda alpha_robot, alpha_human: weighted(alpha_human, alpha_robot))
+    rows = _plan(
+        builder, episodes, predictor, [("alpha_R={alpha_robot:g}", per_alpha)], config, score,
+        "sweep",
+        variants=[
+            ({}, {"alpha_robot": float(a), "alpha_human": float(alpha_human)})
+            for a in alphas_robot
+        ],
+    )  # fmt: skip
     metrics = ["success", "human_travel", "robot_travel", *_SOLVER]
     return ExperimentResult(
         name="sweep",
@@ -266,14 +293,12 @@ def run_pick_handover(
         )
         return out
 
-    rows: list[dict[str, Any]] = []
-    for configuration in configurations:
-        rows += _plan(
-            pick_handover_task, episodes, predictor,
-            [(f"{m}/{configuration}", get_method(m)) for m in methods], config, score,
-            "pick_handover", builder_kwargs={"configuration": configuration},
-            extra={"configuration": configuration},
-        )  # fmt: skip
+    rows = _plan(
+        pick_handover_task, episodes, predictor,
+        [(f"{m}/{{configuration}}", get_method(m)) for m in methods], config, score,
+        "pick_handover",
+        variants=[({"configuration": c}, {"configuration": c}) for c in configurations],
+    )  # fmt: skip
     metrics = [
         "success", "pick_distance", "picked_by_robot", "handover_loss", "human_travel",
         "robot_travel", *_SOLVER,

@@ -90,9 +90,12 @@ def _run(
     config: ExperimentConfig,
 ) -> list[dict[str, Any]]:
     rows = []
-    for label, predictor in predictors.items():
-        model = planning_predictor(predictor, config.task.dtype)
-        for episode in episodes:
+    models = {label: planning_predictor(p, config.task.dtype) for label, p in predictors.items()}
+    started_all = time.perf_counter()
+    for episode in episodes:  # episodes outermost: a time budget keeps whole episodes
+        if rows and config.out_of_time(started_all):
+            break
+        for label, model in models.items():
             task = builder(episode, model, config.task)
             for method in methods:
                 started = time.perf_counter()
