@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import gymnasium
 
-__all__ = ["ENV_IDS", "register_envs"]
+__all__ = ["ENV_IDS", "VECTOR_ENTRY_POINTS", "register_envs"]
 
 ENV_IDS: dict[str, str] = {
     "HRC-Handover-v0": "hrc_envs.envs.handover:HandoverEnv",
@@ -12,6 +12,14 @@ ENV_IDS: dict[str, str] = {
     "HRC-PickHandover-v0": "hrc_envs.envs.pick_handover:PickHandoverEnv",
 }
 """Environment id -> entry point."""
+
+VECTOR_ENTRY_POINTS: dict[str, str] = {
+    "HRC-Handover-v0": "hrc_envs.envs.vector:handover_vector",
+    "HRC-Avoidance-v0": "hrc_envs.envs.vector:avoidance_vector",
+    "HRC-PickHandover-v0": "hrc_envs.envs.vector:pick_handover_vector",
+}
+"""Environment id -> the native vector env's creator (``gymnasium.make_vec``; see
+:mod:`hrc_envs.envs.vector`)."""
 
 MAX_EPISODE_STEPS = 40
 """The registered time limit: the default horizon (2 s at 20 Hz)."""
@@ -22,4 +30,9 @@ def register_envs() -> None:
     for env_id, entry_point in ENV_IDS.items():
         if env_id in gymnasium.registry:
             continue
-        gymnasium.register(id=env_id, entry_point=entry_point, max_episode_steps=MAX_EPISODE_STEPS)
+        gymnasium.register(
+            id=env_id,
+            entry_point=entry_point,
+            vector_entry_point=VECTOR_ENTRY_POINTS[env_id],
+            max_episode_steps=MAX_EPISODE_STEPS,
+        )

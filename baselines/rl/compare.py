@@ -1,0 +1,150 @@
+"""The comparison table: one row per robot controller, from the rollout harness, per task.
+
+    python baselines/rl/compare.py --env HRC-Handover-v0 --episodes 20
+
+Rows: ``zero``, ``scripted``, ``ppo``, ``sac`` (the shipped policies, when shipped for the task),
+``two-agent`` (the robot policy of ``two_agent.py``, acting with the task's ``goal`` human, when
+``--two-agent DIR`` has one) and ``trajopt`` read from
+``baselines/results/rollout/<task>_trajopt.json`` when that file exists (the planner is too slow
+to rerun here; its rows come from ``hrc-envs rollout --controller trajopt``). Every controller
+runs episodes ``0..N-1`` of the held-out (``test``) list through
+:func:`hrc_envs.eval.rollout.evaluate` / :func:`~hrc_envs.eval.rollout.run_episode`, so the
+numbers are comparable with ``hrc-envs rollout``. Writes ``baselines/results/rl/comparison.md``
+(appending a section per task) and ``comparison_<task>.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+from typing import Any
+
+import hrc_envs  # noqa: F401
+from hrc_envs.controllers.sb3 import POLICY_DIR, SB3Controller
+from hrc_envs.errors import UnknownNameError
+from hrc_envs.eval.rollout import (
+    EpisodeResult,
+    evaluate,
+    format_table,
+    results_to_json,
+    run_episode,
+    summarize,
+)
+
+ROOT = Path(__file__).resolve().parents[2]
+OUT = ROOT / "baselines" / "results" / "rl"
+TASKS = {
+    "HRC-Handover-v0": "handover",
+    "HRC-Avoidance-v0": "avoidance",
+    "HRC-PickHandover-v0": "pick_handover",
+}
+
+
+def _from_json(path: Path) -> list[EpisodeResult]:
+    rows = json.loads(path.read_text())
+    if isinstance(rows, dict):  # {"episodes": [...]} or similar
+        rows = rows.get("episodes") or rows.get("results") or []
+    fields = EpisodeResult.__dataclass_fields__
+    out = []
+    for row in rows:
+        values = {k: (math.nan if v is None else v) for k, v in row.items() if k in fields}
+        values["failure"] = row.get("failure")
+        out.append(EpisodeResult(**values))
+    return out
+
+
+def _two_agent(env_id: str, episodes: int, directory: Path) -> list[EpisodeResult]:
+    import gymnasium
+
+    controller = SB3Controller(directory / "robot.zip", algo="ppo")
+    controller.name = "two-agent"
+    env = gymnasium.make(env_id, episodes="test")
+    try:
+        return [run_episode(env, controller, i, env_id=env_id) for i in range(episodes)]
+    finally:
+        env.close()
+
+
+def _relabel(results: list[EpisodeResult], name: str) -> list[EpisodeResult]:
+    from dataclasses import replace
+
+    return [replace(r, controller=name) for r in results]
+
+
+def main(argv: list[str] | None = None) -> None:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    p.add_argument("--env", default="HRC-Handover-v0", choices=tuple(TASKS))
+    p.add_argument("--episodes", type=int, default=20)
+    p.add_argument("--workers", type=int, default=1)
+    p.add_argument("--controllers", default="zero,scripted,ppo,sac")
+    p.add_argument("--two-agent", type=Path, default=None, help="two_agent.py output folder")
+    p.add_argument("--out", type=Path, default=OUT)
+    args = p.parse_args(argv)
+    task = TASKS[args.env]
+    summaries: list[dict[str, Any]] = []
+    episodes: dict[str, Any] = {}
+    commands: list[str] = []
+    for name in [c for c in args.controllers.split(",") if c]:
+        if name in ("ppo", "sac") and not (POLICY_DIR / f"{name}_{task}.zip").is_file():
+            print(f"skipping {name}: no shipped {name}_{task} policy")
+            continue
+        try:
+            results = evaluate(args.env, name, args.episodes, workers=args.workers)
+        except UnknownNameError as exc:
+            print(f"skipping {name}: {exc}")
+            continue
+        summaries.append(summarize(results))
+        episodes[name] = results_to_json(results)
+        commands.append(
+            f"hrc-envs rollout --env {args.env} --controller {name} --episodes {args.episodes}"
+        )
+    if args.two_agent is not None and (args.two_agent / "robot.zip").is_file():
+        results = _relabel(_two_agent(args.env, args.episodes, args.two_agent), "two-agent")
+        summaries.append(summarize(results))
+        episodes["two-agent"] = results_to_json(results)
+    trajopt = ROOT / "baselines" / "results" / "rollout" / f"{task}_trajopt.json"
+    if trajopt.is_file():
+        results = _from_json(trajopt)[: args.episodes]
+        if results:
+            summaries.append(summarize(_relabel(results, "trajopt")))
+            commands.append(f"(trajopt rows read from {trajopt.relative_to(ROOT)})")
+    else:
+        commands.append(f"(no {trajopt.relative_to(ROOT)} yet: no trajopt row)")
+    table = format_table(summaries)
+    print(table)
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / f"comparison_{task}.json").write_text(
+        json.dumps({"summaries": summaries, "episodes": episodes}, indent=1)
+    )
+    command = "python baselines/rl/compare.py " + " ".join(sys.argv[1:] if argv is None else argv)
+    section = "\n".join(
+        [
+            f"## {args.env} ({args.episodes} held-out episodes, goal human)",
+            "",
+            f"Command: `{command}` (equivalently, per row: "
+            + "; ".join(f"`{c}`" if c.startswith("hrc") else c for c in commands)
+            + ")",
+            "",
+            table,
+            "",
+        ]
+    )
+    md = args.out / "comparison.md"
+    header = "# Controller comparison (rollout harness)\n\n"
+    text = md.read_text() if md.is_file() else header
+    marker = f"## {args.env} "
+    if marker in text:  # replace this task's section
+        start = text.index(marker)
+        end = text.find("\n## ", start + 1)
+        text = text[:start] + section + ("" if end < 0 else text[end + 1 :])
+    else:
+        text = text.rstrip("\n") + "\n\n" + section
+    md.write_text(text)
+    print(f"wrote {md}")
+
+
+if __name__ == "__main__":
+    main()

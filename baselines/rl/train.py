@@ -1,0 +1,255 @@
+"""Train a stable-baselines3 PPO or SAC robot policy on an HRC task (one command per run).
+
+    python baselines/rl/train.py --algo ppo --env HRC-Handover-v0 --steps 200000 --n-envs 16 \
+        --seed 0 --out runs/ppo_handover [--ship]
+
+- Training on the ``train`` episode split, in :class:`hrc_envs.controllers.sb3.HRCVecEnv` (the
+  native vector env: one batched predictor call for all humans per step), observations
+  normalised by SB3's ``VecNormalize`` (rewards left raw, so returns are the env's).
+- Every ``--eval-every`` steps: the deterministic policy on the first ``--eval-episodes``
+  episodes of the held-out ``test`` split (the ones ``hrc-envs rollout`` uses), success rate and
+  mean return to ``eval.csv``.
+- Checkpoints (policy + normalisation statistics) every ``--checkpoint-every`` steps, SB3's
+  logger to CSV (``progress.csv``; TensorBoard as well when ``tensorboard`` is installed), the
+  learning curve as ``curve.png``, the final policy as ``<algo>_<task>.zip`` +
+  ``<algo>_<task>_obsnorm.npz`` + ``.json``; ``--ship`` copies those into
+  ``hrc_envs/controllers/policies/`` (what ``SB3Controller.pretrained`` loads).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import shutil
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+import hrc_envs  # noqa: F401
+from hrc_envs.controllers.sb3 import POLICY_DIR, HRCVecEnv, ObsNormalizer
+from hrc_envs.envs.registration import ENV_IDS
+from hrc_envs.envs.vector import HRCVectorEnv
+from hrc_envs.errors import InvalidInputError, UnknownNameError
+
+TASKS = {
+    "HRC-Handover-v0": "handover",
+    "HRC-Avoidance-v0": "avoidance",
+    "HRC-PickHandover-v0": "pick_handover",
+}
+
+
+def evaluate_policy(
+    model: Any, normalizer: ObsNormalizer | None, env: HRCVectorEnv
+) -> dict[str, float]:
+    """Deterministic episodes ``0..num_envs-1`` of ``env``'s list, one per sub-env (held out)."""
+    n = env.num_envs
+    obs, _ = env.reset(seed=0, options={"episode": list(range(n))})
+    done = np.zeros(n, dtype=bool)
+    returns = np.zeros(n)
+    success = np.zeros(n, dtype=bool)
+    while not done.all():
+        x = normalizer(obs) if normalizer is not None else obs
+        actions, _ = model.predict(x, deterministic=True)
+        obs, rewards, terms, truncs, infos = env.step_list(np.clip(actions, -1, 1))
+        returns += np.where(done, 0.0, rewards)
+        for i, info in enumerate(infos):
+            if not done[i] and (terms[i] or truncs[i]):
+                success[i] = bool(info["is_success"])
+        done |= terms | truncs
+    return {"success_rate": float(success.mean()), "mean_return": float(returns.mean())}
+
+
+def build_model(algo: str, env: Any, seed: int, net: list[int], out: Path, args: Any) -> Any:
+    import stable_baselines3 as sb3
+
+    kwargs: dict[str, Any] = {"policy_kwargs": {"net_arch": net}, "seed": seed, "device": "cpu"}
+    if algo == "ppo":
+        return sb3.PPO(
+            "MlpPolicy",
+            env,
+            n_steps=args.n_steps,
+            batch_size=args.batch_size,
+            n_epochs=10,
+            gamma=0.99,
+            gae_lambda=0.95,
+            learning_rate=args.lr,
+            ent_coef=0.0,
+            verbose=0,
+            **kwargs,
+        )
+    return sb3.SAC(
+        "MlpPolicy",
+        env,
+        buffer_size=200_000,
+        learning_starts=2_000,
+        batch_size=256,
+        learning_rate=args.lr,
+        gamma=0.99,
+        train_freq=1,
+        gradient_steps=args.gradient_steps,
+        verbose=0,
+        **kwargs,
+    )
+
+
+def plot_curve(out: Path, title: str) -> None:
+    """``curve.png``: held-out success rate and return against environment steps."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = list(csv.DictReader((out / "eval.csv").open()))
+    if not rows:
+        return
+    steps = [int(r["timesteps"]) for r in rows]
+    fig, (a, b) = plt.subplots(1, 2, figsize=(9, 3.2))
+    a.plot(steps, [float(r["success_rate"]) for r in rows], marker="o")
+    a.set(xlabel="environment steps", ylabel="success rate (held-out)", ylim=(-0.05, 1.05))
+    b.plot(steps, [float(r["mean_return"]) for r in rows], marker="o", label="held-out eval")
+    progress = out / "progress.csv"
+    if progress.is_file():
+        train = [r for r in csv.DictReader(progress.open()) if r.get("rollout/ep_rew_mean")]
+        if train:
+            b.plot(
+                [int(float(r["time/total_timesteps"])) for r in train],
+                [float(r["rollout/ep_rew_mean"]) for r in train],
+                alpha=0.6,
+                label="training episodes",
+            )
+    b.set(xlabel="environment steps", ylabel="mean episode return")
+    b.legend()
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(out / "curve.png", dpi=110)
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> dict[str, Any]:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    p.add_argument("--algo", choices=("ppo", "sac"), default="ppo")
+    p.add_argument("--env", default="HRC-Handover-v0")
+    p.add_argument("--steps", type=int, default=200_000)
+    p.add_argument("--n-envs", type=int, default=16)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", type=Path, required=True)
+    p.add_argument("--net", default="64,64", help="hidden layer sizes, comma-separated")
+    p.add_argument("--lr", type=float, default=3e-4)
+    p.add_argument("--n-steps", type=int, default=128, help="PPO rollout length per sub-env")
+    p.add_argument("--batch-size", type=int, default=256, help="PPO minibatch")
+    p.add_argument("--gradient-steps", type=int, default=1, help="SAC gradient steps per step")
+    p.add_argument("--eval-every", type=int, default=20_000)
+    p.add_argument("--eval-episodes", type=int, default=20)
+    p.add_argument("--checkpoint-every", type=int, default=50_000)
+    p.add_argument("--ship", action="store_true", help="copy the final policy into the package")
+    args = p.parse_args(argv)
+    if args.env not in ENV_IDS:
+        raise UnknownNameError(f"unknown env {args.env!r}; valid: {', '.join(ENV_IDS)}")
+    for name in ("steps", "n_envs", "eval_every", "eval_episodes", "checkpoint_every"):
+        if getattr(args, name) < 1:
+            raise InvalidInputError(f"--{name.replace('_', '-')} must be >= 1")
+    net = [int(x) for x in args.net.split(",") if x]
+
+    import torch
+    from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.logger import configure
+    from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
+
+    torch.set_num_threads(1)
+    out: Path = args.out
+    out.mkdir(parents=True, exist_ok=True)
+    task = TASKS[args.env]
+    name = f"{args.algo}_{task}"
+
+    train_env = HRCVecEnv(args.env, args.n_envs, seed=args.seed, episodes="train")
+    venv = VecNormalize(VecMonitor(train_env), norm_obs=True, norm_reward=False, gamma=0.99)
+    eval_env = HRCVectorEnv(args.env, args.eval_episodes, episodes="test")
+    model = build_model(args.algo, venv, args.seed, net, out, args)
+    formats = ["csv"]
+    try:
+        import tensorboard  # noqa: F401
+
+        formats.append("tensorboard")
+    except ImportError:
+        pass
+    model.set_logger(configure(str(out), formats))
+
+    eval_file = (out / "eval.csv").open("w", newline="")
+    writer = csv.writer(eval_file)
+    writer.writerow(["timesteps", "success_rate", "mean_return", "wall_s"])
+    start = time.perf_counter()
+    history: list[dict[str, float]] = []
+
+    def run_eval(steps: int) -> None:
+        result = evaluate_policy(model, ObsNormalizer.from_vec_normalize(venv), eval_env)
+        result = {"timesteps": steps, **result, "wall_s": time.perf_counter() - start}
+        history.append(result)
+        writer.writerow([steps, result["success_rate"], result["mean_return"], result["wall_s"]])
+        eval_file.flush()
+        print(
+            f"[{result['wall_s']:7.0f} s] {steps:8d} steps: held-out success "
+            f"{result['success_rate']:.0%}, return {result['mean_return']:.2f}",
+            flush=True,
+        )
+
+    def save(prefix: Path) -> None:
+        model.save(str(prefix) + ".zip")
+        ObsNormalizer.from_vec_normalize(venv).save(str(prefix) + "_obsnorm.npz")
+
+    class Periodic(BaseCallback):
+        def __init__(self) -> None:
+            super().__init__()
+            self.next_eval = args.eval_every
+            self.next_ckpt = args.checkpoint_every
+
+        def _on_step(self) -> bool:
+            t = self.num_timesteps
+            if t >= self.next_eval:
+                run_eval(t)
+                self.next_eval += args.eval_every
+            if t >= self.next_ckpt:
+                (out / "checkpoints").mkdir(exist_ok=True)
+                save(out / "checkpoints" / f"{name}_{t}")
+                self.next_ckpt += args.checkpoint_every
+            return True
+
+    run_eval(0)
+    model.learn(total_timesteps=args.steps, callback=Periodic(), progress_bar=False)
+    if not history or history[-1]["timesteps"] != model.num_timesteps:
+        run_eval(model.num_timesteps)
+    eval_file.close()
+    wall = time.perf_counter() - start
+    save(out / name)
+    meta = {
+        "algo": args.algo,
+        "task": task,
+        "env_id": args.env,
+        "steps": int(model.num_timesteps),
+        "n_envs": args.n_envs,
+        "seed": args.seed,
+        "net": net,
+        "wall_s": round(wall, 1),
+        "final_eval": history[-1],
+        "best_eval": max(history, key=lambda r: (r["success_rate"], r["mean_return"])),
+        "command": "python baselines/rl/train.py "
+        + " ".join(sys.argv[1:] if argv is None else argv),
+    }
+    (out / f"{name}.json").write_text(json.dumps(meta, indent=2))
+    plot_curve(out, f"{args.algo.upper()} on {args.env} ({args.n_envs} envs, seed {args.seed})")
+    if args.ship:
+        POLICY_DIR.mkdir(parents=True, exist_ok=True)
+        for suffix in (".zip", "_obsnorm.npz", ".json"):
+            shutil.copy(out / f"{name}{suffix}", POLICY_DIR / f"{name}{suffix}")
+        print(f"shipped {name} to {POLICY_DIR}")
+    train_env.close()
+    eval_env.close()
+    print(json.dumps(meta["final_eval"]))
+    return meta
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,340 @@
+"""The benchmark suite: every figure a ratio against a reference measured in the same run.
+
+::
+
+    python benchmarks/run.py            # full run, writes benchmarks/results/run.json
+    python benchmarks/run.py --quick    # a short version (fewer steps, sizes 1/4/16)
+
+1. Env steps per second, single ``HRC-Handover-v0`` (default ``goal`` human, random actions)
+   against gymnasium's ``Humanoid-v5`` with random actions, in this process, measured alternately
+   (A, B, A, B, best of each); target: ours >= 0.5 x Humanoid-v5. When ``benchmarks/envs.py``
+   (another script of this folder) has a ``run()``, its result is included as well.
+2. The native vector env (:class:`hrc_envs.envs.vector.HRCVectorEnv`, one batched predictor call
+   per step) at 1, 4, 16, 64 sub-envs: env steps per second (sub-envs x vector steps / s) and the
+   ratio to one single env; target: 16 sub-envs >= 5 x one env. The share of each vector step
+   spent in the batched predictor call is reported, which is what bounds the speed-up on one core:
+   everything else (MuJoCo physics, safety queries, observations) is per sub-env.
+3. Peak memory per sub-env: resident-set growth of building, resetting and stepping the 16-env
+   vector env, divided by 16, and the Python-allocation peak (tracemalloc) per sub-env.
+4. Predictor and planner figures: ``benchmarks/predictor.py --out`` and ``benchmarks/planner.py``
+   are run as subprocesses and their results included.
+
+The machine (CPU, cores, versions) and the load average at start and end go into the JSON: the
+machine may be shared, so only ratios measured in the same run are comparable across runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import gc
+import importlib.util
+import inspect
+import json
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+import tracemalloc
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+RESULTS = ROOT / "benchmarks" / "results"
+ENV_ID = "HRC-Handover-v0"
+REFERENCE_ID = "Humanoid-v5"
+SINGLE_TARGET = 0.5
+VECTOR_TARGET = 5.0
+
+
+def machine() -> dict[str, Any]:
+    import gymnasium
+    import mujoco
+    import torch
+
+    cpu = platform.processor() or ""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return {
+        "cpu": cpu,
+        "cores": os.cpu_count(),
+        "platform": platform.platform(),
+        "python": platform.python_version(),
+        "torch": torch.__version__,
+        "torch_threads": torch.get_num_threads(),
+        "mujoco": mujoco.__version__,
+        "gymnasium": gymnasium.__version__,
+        "load_average_at_start": list(os.getloadavg()),
+    }
+
+
+def rss_mb() -> float:
+    """Resident set size of this process (MB), from /proc."""
+    for line in Path("/proc/self/status").read_text().splitlines():
+        if line.startswith("VmRSS:"):
+            return int(line.split()[1]) / 1024
+    return float("nan")
+
+
+def _steps_per_s(env: Any, steps: int, rng: np.random.Generator) -> float:
+    space = env.action_space
+    actions = rng.uniform(space.low, space.high, (steps, *space.shape)).astype(space.dtype)
+    start = time.perf_counter()
+    for a in actions:
+        _, _, terminated, truncated, _ = env.step(a)
+        if terminated or truncated:
+            env.reset()
+    return steps / (time.perf_counter() - start)
+
+
+def single_env(steps: int, rounds: int) -> dict[str, Any]:
+    """Our single env against Humanoid-v5, alternately, best round of each."""
+    import gymnasium
+
+    import hrc_envs  # noqa: F401
+
+    ours = gymnasium.make(ENV_ID)
+    reference = gymnasium.make(REFERENCE_ID)
+    ours.reset(seed=0)
+    reference.reset(seed=0)
+    rng = np.random.default_rng(0)
+    _steps_per_s(ours, 100, rng)  # warm-up: worlds of the first layouts, predictor weights
+    _steps_per_s(reference, 500, rng)
+    a, b = [], []
+    for _ in range(rounds):
+        a.append(_steps_per_s(ours, steps, rng))
+        b.append(_steps_per_s(reference, steps * 5, rng))
+    ours.close()
+    reference.close()
+    best_a, best_b = max(a), max(b)
+    return {
+        "env_id": ENV_ID,
+        "steps_per_s": best_a,
+        "reference_id": REFERENCE_ID,
+        "reference_steps_per_s": best_b,
+        "ratio": best_a / best_b,
+        "target_ratio": SINGLE_TARGET,
+        "rounds": {"ours": a, "reference": b},
+    }
+
+
+def vector_scaling(sizes: list[int], steps: int, single_rate: float) -> list[dict[str, Any]]:
+    """Env steps per second of the native vector env at each size, and the predictor's share."""
+    from hrc_envs.envs.vector import HRCVectorEnv
+
+    rows = []
+    for n in sizes:
+        vec = HRCVectorEnv(ENV_ID, n)
+        vec.reset(seed=0)
+        rng = np.random.default_rng(n)
+        actions = rng.uniform(-1, 1, (steps + 45, n, 8))
+        for t in range(45):  # through the first resets (every sub-env builds its worlds)
+            vec.step_list(actions[t])
+        predictor_time = [0.0]
+        inner = vec._step_humans
+
+        def timed(stepping: list[int], inner: Any = inner, acc: list = predictor_time) -> None:
+            started = time.perf_counter()
+            inner(stepping)
+            acc[0] += time.perf_counter() - started
+
+        vec._step_humans = timed  # type: ignore[method-assign]
+        start = time.perf_counter()
+        for t in range(steps):
+            vec.step_list(actions[45 + t])
+        wall = time.perf_counter() - start
+        rate = n * steps / wall
+        rows.append(
+            {
+                "num_envs": n,
+                "env_steps_per_s": rate,
+                "vector_steps_per_s": steps / wall,
+                "ratio_to_single_env": rate / single_rate,
+                "predictor_share": predictor_time[0] / wall,
+                "ms_per_sub_env_step_outside_predictor": (wall - predictor_time[0])
+                / (n * steps)
+                * 1e3,
+            }
+        )
+        vec.close()
+        del vec
+        gc.collect()
+    return rows
+
+
+def memory_per_sub_env(n: int, steps: int) -> dict[str, Any]:
+    """RSS growth and tracemalloc peak of an ``n``-env vector env, per sub-env."""
+    from hrc_envs.envs.vector import HRCVectorEnv
+
+    gc.collect()
+    before = rss_mb()
+    tracemalloc.start()
+    vec = HRCVectorEnv(ENV_ID, n)
+    vec.reset(seed=1)
+    rng = np.random.default_rng(1)
+    for _ in range(steps):
+        vec.step_list(rng.uniform(-1, 1, (n, 8)))
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    after = rss_mb()
+    vec.close()
+    return {
+        "num_envs": n,
+        "rss_growth_mb_per_sub_env": (after - before) / n,
+        "python_peak_mb_per_sub_env": peak / 2**20 / n,
+        "rss_before_mb": before,
+        "rss_after_mb": after,
+    }
+
+
+def envs_script(quick: bool) -> dict[str, Any] | None:
+    """``benchmarks/envs.py``'s ``run()`` when that script exists (another part of the suite)."""
+    path = ROOT / "benchmarks" / "envs.py"
+    if not path.is_file():
+        return None
+    spec = importlib.util.spec_from_file_location("benchmarks_envs", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    run = getattr(module, "run", None)
+    if run is None:
+        return None
+    kwargs = {"quick": quick} if "quick" in inspect.signature(run).parameters else {}
+    try:
+        result = run(**kwargs)
+    except Exception as exc:  # report, do not lose the rest of the suite
+        return {"error": f"{type(exc).__name__}: {exc}"}
+    return result if isinstance(result, dict) else {"result": result}
+
+
+def sub_benchmark(script: str, args: list[str], out: Path | None) -> dict[str, Any]:
+    """Run ``benchmarks/<script>`` and read its JSON (``--out``) or keep its printed lines."""
+    command = [sys.executable, str(ROOT / "benchmarks" / script), *args]
+    if out is not None:
+        command += ["--out", str(out)]
+    started = time.perf_counter()
+    proc = subprocess.run(command, capture_output=True, text=True, cwd=ROOT)
+    entry: dict[str, Any] = {
+        "command": " ".join(["python", f"benchmarks/{script}", *command[2:]]).replace(
+            str(ROOT) + "/", ""
+        ),
+        "returncode": proc.returncode,
+        "wall_s": round(time.perf_counter() - started, 1),
+    }
+    if out is not None and out.is_file() and proc.returncode == 0:
+        entry["results"] = json.loads(out.read_text())
+    else:
+        entry["output_tail"] = (proc.stdout + proc.stderr).strip().splitlines()[-25:]
+    return entry
+
+
+def _has_option(script: str, option: str) -> bool:
+    text = (ROOT / "benchmarks" / script).read_text()
+    return f'"{option}"' in text
+
+
+def table(result: dict[str, Any]) -> str:
+    s = result["single_env"]
+    lines = [
+        f"{'figure':58s} {'value':>12s} {'ratio':>8s} {'target':>8s}",
+        f"{ENV_ID + ' single env, env steps/s':58s} {s['steps_per_s']:12.0f} "
+        f"{s['ratio']:8.2f} {'>= ' + str(SINGLE_TARGET):>8s}",
+        f"{REFERENCE_ID + ' (reference), env steps/s':58s} {s['reference_steps_per_s']:12.0f} "
+        f"{1.0:8.2f}",
+    ]
+    for row in result["vector"]:
+        target = f">= {VECTOR_TARGET:g}" if row["num_envs"] == 16 else ""
+        lines.append(
+            f"{'vector env, ' + str(row['num_envs']) + ' sub-envs, env steps/s':58s} "
+            f"{row['env_steps_per_s']:12.0f} {row['ratio_to_single_env']:8.2f} {target:>8s}"
+        )
+        lines.append(
+            f"{'  share in the batched predictor call / ms per sub-env step else':58s} "
+            f"{row['predictor_share']:12.0%} {row['ms_per_sub_env_step_outside_predictor']:8.2f}"
+        )
+    m = result["memory"]
+    lines.append(
+        f"{'memory per sub-env (RSS growth, ' + str(m['num_envs']) + ' sub-envs), MB':58s} "
+        f"{m['rss_growth_mb_per_sub_env']:12.1f}"
+    )
+    lines.append(
+        f"{'memory per sub-env (Python peak, tracemalloc), MB':58s} "
+        f"{m['python_peak_mb_per_sub_env']:12.2f}"
+    )
+    for name in ("predictor", "planner"):
+        entry = result.get(name, {})
+        lines.append(
+            f"{name + ' benchmark (' + entry.get('command', '-') + ')':58s} "
+            f"{'rc ' + str(entry.get('returncode')):>12s}"
+        )
+    load = result["machine"]["load_average_at_start"], result["load_average_at_end"]
+    lines.append(f"load average at start / end: {load[0]} / {load[1]}")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> dict[str, Any]:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    p.add_argument("--quick", action="store_true", help="a short version")
+    p.add_argument("--out", type=Path, default=RESULTS / "run.json")
+    p.add_argument("--skip-sub", action="store_true", help="skip the predictor/planner scripts")
+    args = p.parse_args(argv)
+    import torch
+
+    torch.set_num_threads(1)
+    result: dict[str, Any] = {
+        "command": "python benchmarks/run.py" + (" --quick" if args.quick else ""),
+        "machine": machine(),
+    }
+    steps = 150 if args.quick else 400
+    single = single_env(steps, 2 if args.quick else 3)
+    result["single_env"] = single
+    result["envs_script"] = envs_script(args.quick)
+    sizes = [1, 4, 16] if args.quick else [1, 4, 16, 64]
+    result["vector"] = vector_scaling(sizes, 20 if args.quick else 40, single["steps_per_s"])
+    result["memory"] = memory_per_sub_env(16, 10 if args.quick else 45)
+    if not args.skip_sub:
+        pred_args = ["--no-profile"] + (["--repeats", "30"] if args.quick else [])
+        # their JSON goes to a scratch folder (their own committed results stay as they are)
+        with tempfile.TemporaryDirectory() as scratch:
+            result["predictor"] = sub_benchmark(
+                "predictor.py", pred_args, Path(scratch) / "predictor.json"
+            )
+            plan_args = ["--problems", "1", "--repeats", "3"] if args.quick else []
+            plan_out = Path(scratch) / "planner.json"
+            if not _has_option("planner.py", "--out"):
+                plan_out = None
+            result["planner"] = sub_benchmark("planner.py", plan_args, plan_out)
+    result["load_average_at_end"] = list(os.getloadavg())
+    result["targets"] = {
+        "single_env_vs_humanoid": {
+            "target": SINGLE_TARGET,
+            "measured": single["ratio"],
+            "met": single["ratio"] >= SINGLE_TARGET,
+        },
+        "vector_16_vs_single": {
+            "target": VECTOR_TARGET,
+            "measured": next(
+                r["ratio_to_single_env"] for r in result["vector"] if r["num_envs"] == 16
+            ),
+        },
+    }
+    result["targets"]["vector_16_vs_single"]["met"] = (
+        result["targets"]["vector_16_vs_single"]["measured"] >= VECTOR_TARGET
+    )
+    print(table(result))
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps(result, indent=2))
+    print(f"wrote {args.out}")
+    return result
+
+
+if __name__ == "__main__":
+    main()
