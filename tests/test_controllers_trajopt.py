@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 import torch
-from test_envs_support import env_kwargs
+from test_envs_support import env_kwargs, goal_predictor
 
 import hrc_envs.plan.solver as solver_module
 from hrc_envs.controllers import Controller, TrajOptController
@@ -156,6 +156,20 @@ def test_same_seed_gives_the_same_actions(env):
     )
 
 
+def test_predict_then_plan_with_a_goal_conditioned_predictor_and_a_clearance(env):
+    from hrc_envs.plan.constraints import JointCollisionConstraint
+
+    ctrl = controller(method="initial", predictor=goal_predictor(), replan_every=2, clearance=0.5)
+    actions = run(env, ctrl)
+    assert np.all(np.isfinite(actions)) and np.all(np.abs(actions) <= 1.0)
+    problem = ctrl._plan_problem
+    assert not problem.optimize_human and problem.optimize_robot  # the human is its prediction
+    assert problem.human_model.goal is not None  # bound to the env's human goal
+    joint = [c for c in problem.constraints if isinstance(c, JointCollisionConstraint)]
+    assert len(joint) == 1 and joint[0].distance == 0.5
+    assert [s.warm for s in ctrl.solves] == [False] + [True] * (len(ctrl.solves) - 1)
+
+
 def test_bad_arguments_name_what_is_valid():
     with pytest.raises(UnknownNameError, match="ours"):
         TrajOptController("our")
@@ -165,6 +179,10 @@ def test_bad_arguments_name_what_is_valid():
         TrajOptController(horizon=0)
     with pytest.raises(InvalidInputError, match="time_limit"):
         TrajOptController(time_limit=-1.0)
+    with pytest.raises(InvalidInputError, match="clearance"):
+        TrajOptController(clearance=0.0)
+    with pytest.raises(InvalidInputError, match="predictor"):
+        TrajOptController(predictor=3)
     with pytest.raises(InvalidInputError, match="info\\['task'\\]"):
         controller().reset(0, {})
     with pytest.raises(UnknownNameError, match="valid: handover, avoidance"):

@@ -22,6 +22,7 @@ gives the human agent's action from the same plan.
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from dataclasses import dataclass
@@ -98,8 +99,20 @@ class PlanPreview:
     dt: float
 
 
+@functools.lru_cache(maxsize=1)
+def _zero_velocity() -> MotionPredictor:
+    from hrc_envs.predict import build_predictor
+
+    return build_predictor("zerovel")
+
+
 def task_from_state(
-    state: dict[str, Any], predictor: MotionPredictor, config: Any = None, **kwargs: Any
+    state: dict[str, Any],
+    predictor: MotionPredictor,
+    config: Any = None,
+    *,
+    goal: Any = None,
+    **kwargs: Any,
 ) -> Any:
     """A :class:`~hrc_envs.plan.PlanningTask` for the situation ``info["task"]`` describes.
 
@@ -112,6 +125,8 @@ def task_from_state(
         state: an env's ``info["task"]``.
         predictor: the planning predictor (controllable).
         config: a :class:`~hrc_envs.plan.TaskConfig` (its ``horizon`` is the planned steps).
+        goal: ``[6]`` the goal of a goal-conditioned predictor (palm and base targets, m; the
+            env's ``state["human_goal"]``), held fixed over the plan; None for other predictors.
         **kwargs: passed to the task builder (``configuration=`` of ``pick_handover``).
     """
     from hrc_envs.plan.tasks import TaskConfig, build_task
@@ -156,7 +171,31 @@ def task_from_state(
         human_goal_frame=None,
         object=state.get("object"),
     )
-    return build_task(name, episode, predictor, config, **kwargs)
+    # a goal-conditioned human model is bound below; the builder gets a goal-free stand-in
+    stand_in = _zero_velocity() if predictor.takes_goal else predictor
+    task = build_task(name, episode, stand_in, config, **kwargs)
+    if goal is not None or predictor.takes_goal:
+        from dataclasses import replace
+
+        from hrc_envs.plan.human_model import HumanModel
+
+        if goal is None:
+            raise InvalidInputError(
+                f"predictor {predictor.arch!r} is goal-conditioned: pass goal= (e.g. "
+                "info['task']['human_goal'])"
+            )
+        human = HumanModel(
+            predictor,
+            history,
+            config.horizon,
+            controls_dim=config.human_controls_dim,
+            placement=config.placement,
+            basis=config.human_controls,
+            goal=np.asarray(goal, dtype=float),
+            dtype=config.dtype,
+        )
+        task = replace(task, human=human)
+    return task
 
 
 class TrajOptController:
@@ -177,7 +216,12 @@ class TrajOptController:
         handover_distance: palm-centre distance (m) the planner aims for at the handover (None:
             half the env's ``handover_distance``, so that the palms end well inside the env's
             transfer distance).
-        predictor: the planning predictor (None: the shipped controllable ``pvred``).
+        clearance: keep the two bases at least this far apart (m) at every planned step (the
+            joint-collision constraint of the avoidance task, added to the handover), or None.
+        predictor: the planning predictor: None (the shipped controllable ``pvred``), a shipped
+            predictor's name (``"goal_pvred"``: the goal-conditioned model the env's ``goal``
+            human runs, given the env's current human goal, held over the plan) or a
+            :class:`~hrc_envs.predict.MotionPredictor`.
         warm_start: warm-start re-solves from the previous plan.
         seed: seed of the sampling baselines (``method="sample"``).
         threads: torch threads while planning (None: torch's setting).
@@ -201,7 +245,8 @@ class TrajOptController:
         first_max_iter: int | None = 150,
         time_limit: float = 30.0,
         handover_distance: float | None = None,
-        predictor: MotionPredictor | None = None,
+        clearance: float | None = None,
+        predictor: MotionPredictor | str | None = None,
         warm_start: bool = True,
         seed: int = 0,
         threads: int | None = 1,
@@ -244,10 +289,16 @@ class TrajOptController:
             raise InvalidInputError(
                 f"handover_distance must be None or a distance >= 0 in m, got {handover_distance!r}"
             )
-        if predictor is not None and not isinstance(predictor, MotionPredictor):
+        if clearance is not None and not (
+            isinstance(clearance, int | float) and math.isfinite(clearance) and clearance > 0
+        ):
             raise InvalidInputError(
-                f"predictor must be None (the shipped pvred) or a MotionPredictor, got "
-                f"{type(predictor).__name__}"
+                f"clearance must be None or a positive distance in m, got {clearance!r}"
+            )
+        if predictor is not None and not isinstance(predictor, MotionPredictor | str):
+            raise InvalidInputError(
+                f"predictor must be None (the shipped pvred), a shipped predictor's name "
+                f"('pvred', 'goal_pvred') or a MotionPredictor, got {type(predictor).__name__}"
             )
         if threads is not None and (
             isinstance(threads, bool) or not isinstance(threads, int) or threads < 1
@@ -262,6 +313,7 @@ class TrajOptController:
         self.first_max_iter = first_max_iter
         self.time_limit = float(time_limit)
         self.handover_distance = handover_distance
+        self.clearance = None if clearance is None else float(clearance)
         self.warm_start = bool(warm_start)
         self.seed = int(seed)
         self.threads = threads
@@ -362,10 +414,10 @@ class TrajOptController:
             from hrc_envs.plan.human_model import planning_predictor
 
             spec = self._predictor_spec
-            if spec is None:
+            if spec is None or isinstance(spec, str):
                 from hrc_envs.predict import load_pretrained
 
-                spec = load_pretrained("pvred")
+                spec = load_pretrained(spec or "pvred")
             self._predictor = planning_predictor(spec)
         return self._predictor
 
@@ -395,7 +447,7 @@ class TrajOptController:
         previous, old = self._plan, self._plan_problem
         if not self.warm_start or previous is None or old is None:
             return None
-        if previous.warm_start is None or self.method not in CO_OPTIMISATION:
+        if previous.warm_start is None or self.method not in (*CO_OPTIMISATION, "initial"):
             return None
         k = step - self._plan_step
         if k < 0:
@@ -423,6 +475,7 @@ class TrajOptController:
         return WarmStart(problem.join(human, robot))
 
     def _solve(self, state: dict[str, Any], horizon: int) -> tuple[Any, Any, bool]:
+        from hrc_envs.plan.constraints import JointCollisionConstraint
         from hrc_envs.plan.methods import MethodConfig, run_method
         from hrc_envs.plan.problem import Weights
         from hrc_envs.plan.solver import SolverOptions, solve
@@ -432,19 +485,44 @@ class TrajOptController:
         if distance is None:
             distance = 0.5 * float(state.get("handover_distance", 0.1))
         config = TaskConfig(horizon=horizon, handover_distance=distance)
-        task = task_from_state(state, self._get_predictor(), config)
+        predictor = self._get_predictor()
+        goal = state.get("human_goal") if predictor.takes_goal else None
+        if predictor.takes_goal and goal is None:
+            raise InvalidInputError(
+                "the planning predictor is goal-conditioned but info['task'] has no human_goal"
+            )
+        task = task_from_state(state, predictor, config, goal=goal)
+        if self.clearance is not None and not any(
+            isinstance(c, JointCollisionConstraint) for c in task.constraints["joint"]
+        ):
+            from dataclasses import replace
+
+            joint = JointCollisionConstraint(self.clearance, aggregation=config.aggregation)
+            constraints = dict(task.constraints)
+            constraints["joint"] = (*constraints["joint"], joint)
+            task = replace(task, constraints=constraints)
         first = self._plan is None
         iterations = self.first_max_iter if first and self.first_max_iter else self.max_iter
         options = SolverOptions(max_iter=iterations, max_wall_time=self.time_limit)
-        if self.method not in CO_OPTIMISATION:
+        if self.method == "initial":
+            # predict, then plan: the human is its uncontrolled prediction, the robot plans its
+            # own and the joint constraints around it (warm-started like the co-optimisation)
+            problem = task.problem(
+                task.select("robot", "joint"),
+                optimize_human=False,
+                weights=Weights(0.0, CO_OPTIMISATION["ours"][1]),
+                robot_previous_control=self._last_control,
+            )
+        elif self.method in CO_OPTIMISATION:
+            alpha_h, alpha_r = CO_OPTIMISATION[self.method]
+            problem = task.problem(
+                task.select("human", "robot", "joint"),
+                weights=Weights(alpha_h, alpha_r),
+                robot_previous_control=self._last_control,
+            )
+        else:
             cfg = MethodConfig(solver=options, seed=self.seed)
             return run_method(self.method, task, cfg), None, False
-        alpha_h, alpha_r = CO_OPTIMISATION[self.method]
-        problem = task.problem(
-            task.select("human", "robot", "joint"),
-            weights=Weights(alpha_h, alpha_r),
-            robot_previous_control=self._last_control,
-        )
         step = int(state.get("step") or 0)
         warm = self._warm(problem, step)
         result = solve(problem, options, warm=warm, method=self.method)
