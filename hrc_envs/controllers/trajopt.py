@@ -38,7 +38,14 @@ from hrc_envs.kinematics.human import STATE_DIM
 from hrc_envs.kinematics.pepper import CONTROL_DIM, PepperKinematics
 from hrc_envs.predict.base import MotionPredictor
 
-__all__ = ["CO_OPTIMISATION", "PlanPreview", "SolveRecord", "TrajOptController", "task_from_state"]
+__all__ = [
+    "CO_OPTIMISATION",
+    "ROLLOUT_SETTINGS",
+    "PlanPreview",
+    "SolveRecord",
+    "TrajOptController",
+    "task_from_state",
+]
 
 CO_OPTIMISATION: dict[str, tuple[float, float]] = {
     "ours": (10.0, 10.0),
@@ -47,6 +54,24 @@ CO_OPTIMISATION: dict[str, tuple[float, float]] = {
 }
 """Co-optimisation methods and their weights (alpha^H, alpha^R): these are warm-started. Every other
 method of :data:`hrc_envs.plan.METHODS` runs through :func:`~hrc_envs.plan.run_method`, cold."""
+
+
+ROLLOUT_SETTINGS: dict[str, Any] = {
+    "method": "initial",
+    "predictor": "goal_pvred",
+    "replan_every": 5,
+    "end_margin": 4,
+    "clearance": 0.5,
+    "max_iter": 40,
+    "first_max_iter": 80,
+    "time_limit": 120.0,
+}
+"""The settings of ``hrc-envs rollout --controller trajopt`` (chosen on validation episodes
+0-8 of ``HRC-Handover-v0``, see ``baselines/results/rollout/handover.md``): predict, then plan
+against the goal-conditioned model the env's ``goal`` human runs, re-planned every 5 steps, the
+handover planned 4 steps before the episode ends, bases kept 0.5 m apart. On those episodes the
+co-optimisation (``ours``) timed out more often: it moves the predicted human towards the robot
+(cheap human controls), which the env's human, given no controls, does not do."""
 
 
 @dataclass(frozen=True)
@@ -218,6 +243,8 @@ class TrajOptController:
             transfer distance).
         clearance: keep the two bases at least this far apart (m) at every planned step (the
             joint-collision constraint of the avoidance task, added to the handover), or None.
+        robot_radius: Pepper's base radius (m) in the planner's scene-collision constraint (its
+            arm reaches beyond the base: a larger radius keeps the arm off the furniture).
         predictor: the planning predictor: None (the shipped controllable ``pvred``), a shipped
             predictor's name (``"goal_pvred"``: the goal-conditioned model the env's ``goal``
             human runs, given the env's current human goal, held over the plan) or a
@@ -246,6 +273,7 @@ class TrajOptController:
         time_limit: float = 30.0,
         handover_distance: float | None = None,
         clearance: float | None = None,
+        robot_radius: float = 0.3,
         predictor: MotionPredictor | str | None = None,
         warm_start: bool = True,
         seed: int = 0,
@@ -289,6 +317,14 @@ class TrajOptController:
             raise InvalidInputError(
                 f"handover_distance must be None or a distance >= 0 in m, got {handover_distance!r}"
             )
+        if not (
+            isinstance(robot_radius, int | float)
+            and math.isfinite(robot_radius)
+            and robot_radius > 0
+        ):
+            raise InvalidInputError(
+                f"robot_radius must be a positive distance in m, got {robot_radius!r}"
+            )
         if clearance is not None and not (
             isinstance(clearance, int | float) and math.isfinite(clearance) and clearance > 0
         ):
@@ -314,6 +350,7 @@ class TrajOptController:
         self.time_limit = float(time_limit)
         self.handover_distance = handover_distance
         self.clearance = None if clearance is None else float(clearance)
+        self.robot_radius = float(robot_radius)
         self.warm_start = bool(warm_start)
         self.seed = int(seed)
         self.threads = threads
@@ -484,7 +521,9 @@ class TrajOptController:
         distance = self.handover_distance
         if distance is None:
             distance = 0.5 * float(state.get("handover_distance", 0.1))
-        config = TaskConfig(horizon=horizon, handover_distance=distance)
+        config = TaskConfig(
+            horizon=horizon, handover_distance=distance, robot_radius=self.robot_radius
+        )
         predictor = self._get_predictor()
         goal = state.get("human_goal") if predictor.takes_goal else None
         if predictor.takes_goal and goal is None:

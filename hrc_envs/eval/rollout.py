@@ -42,9 +42,9 @@ FPS = 20.0
 
 
 def _trajopt(**kwargs: Any):
-    from hrc_envs.controllers.trajopt import TrajOptController
+    from hrc_envs.controllers.trajopt import ROLLOUT_SETTINGS, TrajOptController
 
-    return TrajOptController(**kwargs)
+    return TrajOptController(**{**ROLLOUT_SETTINGS, **kwargs})
 
 
 def _sb3(algo: str) -> Callable[..., Any]:
