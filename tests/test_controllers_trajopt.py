@@ -294,3 +294,14 @@ def test_in_the_pettingzoo_env_it_drives_both_agents():
         observations, _, _, _, infos = penv.step({"robot": robot, "human": human})
     assert np.abs(np.array(human_actions)).max() > 0  # the plan's human controls reach the agent
     penv.close()
+
+
+def test_the_rollout_registry_builds_it_with_the_rollout_settings_and_overrides():
+    from hrc_envs.controllers.trajopt import ROLLOUT_SETTINGS
+    from hrc_envs.eval.rollout import make_controller
+
+    ctrl = make_controller("trajopt", max_iter=2)
+    assert isinstance(ctrl, TrajOptController)
+    assert ctrl.max_iter == 2
+    assert ctrl.method == ROLLOUT_SETTINGS["method"]
+    assert ctrl.replan_every == ROLLOUT_SETTINGS["replan_every"]
