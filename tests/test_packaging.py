@@ -42,3 +42,5 @@ def test_built_wheel_contains_the_mjcf_models(tmp_path):
     for model in ("kitchen/kitchen.xml", "pepper/pepper.xml", "human/human.xml"):
         assert f"hrc_envs/assets/mjcf/{model}" in names
     assert "hrc_envs/py.typed" in names
+    assert "hrc_envs/controllers/policies/ppo_handover.zip" in names  # the shipped RL policy
+    assert "hrc_envs/controllers/policies/ppo_handover_obsnorm.npz" in names
