@@ -42,8 +42,8 @@ def test_the_goal_solver_hits_the_goal_with_small_controls(cp, placement: str) -
         base = build_predictor("pvred", hidden=10, layers=2, output_scale=1.0).eval()
     model = cp._model_for(base, placement)
     history = cp.SinusWindows(4, history=8, horizon=6, seed=1).states[:, :8]
-    with torch.no_grad():
-        free = base.rollout(history, 6)[:, -1, cp.SIGNAL]
+    # on the solver's (autograd) path: inference rollouts agree with it to rounding, not bitwise
+    free = base.rollout(history, 6)[:, -1, cp.SIGNAL].detach()
     goal = free + torch.tensor([0.02, -0.02, 0.01, 0.0])
     u, pred = cp.solve_goal(model, history, goal, 6, iterations=20)
     assert u.shape == (4, 6, model.controls_dim)

@@ -53,6 +53,58 @@ def test_goal_human_steps_the_predictor_with_the_given_goal():
     assert np.allclose(frames, expected[0].double().numpy(), atol=1e-5)
 
 
+GENERIC_TOLERANCE = 1e-5
+"""Fast against generic goal human (m, rad). The generic path converts the network's 6-D output
+to Euler angles in float32, whose rounding reaches a few 1e-6 rad where a raw 6-D output is far
+from orthonormal; the fast path converts in float64 (tested exactly against the float64 torch
+conversion in test_predict_fastpath.py), and the two networks agree to float32 rounding."""
+
+
+def test_goal_human_fast_stepper_follows_the_generic_step_path():
+    episode = episodes("handover")[0]
+    model = goal_predictor()
+    fast, generic = GoalHuman(model), GoalHuman(model, fast=False)
+    fast.reset(episode, 40)
+    generic.reset(episode, 40)
+    assert fast._stepper is not None and generic._stepper is None
+    rng = np.random.default_rng(0)
+    worst = 0.0
+    for _ in range(40):
+        goal = np.array([0.5, 1.2, 1.0, 0.9, 1.3, 0.9]) + 0.1 * rng.standard_normal(6)
+        a, b = fast.step(goal), generic.step(goal)
+        assert a.dtype == b.dtype == np.float64 and a.shape == b.shape == (66,)
+        worst = max(worst, float(np.abs(a - b).max()))
+    assert worst <= GENERIC_TOLERANCE
+    assert fast.t == generic.t == 40
+    with pytest.raises(InvalidInputError, match="needs a goal"):
+        fast.step(None)
+
+
+def test_env_with_the_fast_goal_human_moves_the_avatar_as_the_generic_path():
+    envs = [HandoverEnv(**env_kwargs("handover")) for _ in range(2)]
+    envs[1]._human = GoalHuman(envs[1]._human.predictor, fast=False)
+    frames: list[list[np.ndarray]] = [[], []]
+    for env, rec in zip(envs, frames, strict=True):
+        human, step = env._human, env._human.step
+        human.step = lambda goal, step=step, rec=rec: rec.append(step(goal)) or rec[-1]
+        env.reset(seed=3, options={"episode": 1})
+    # observations hold keypoint velocities, finite differences of two positions over dt
+    obs_tolerance = 2 * GENERIC_TOLERANCE / envs[0].dt
+    rng = np.random.default_rng(1)
+    for _ in range(40):
+        action = rng.uniform(-1, 1, 8)
+        (obs_a, r_a, term_a, trunc_a, _), (obs_b, r_b, term_b, trunc_b, _) = (
+            env.step(action) for env in envs
+        )
+        assert np.allclose(obs_a, obs_b, rtol=0, atol=obs_tolerance)
+        assert r_a == pytest.approx(r_b, abs=1e-4)
+        assert (term_a, trunc_a) == (term_b, trunc_b)
+        if term_a or trunc_a:
+            break
+    assert len(frames[0]) == len(frames[1]) >= 10
+    assert np.abs(np.array(frames[0]) - np.array(frames[1])).max() <= GENERIC_TOLERANCE
+
+
 def test_env_supplies_the_goal_human_a_point_in_front_of_the_robots_hand_every_step():
     recorder = GoalRecorder()
     env = HandoverEnv(human="goal", episode_list=episodes("handover"), predictor=recorder)

@@ -96,31 +96,51 @@ def test_calling_the_module_is_rollout() -> None:
 
 @pytest.mark.parametrize("arch", ARCHITECTURES)
 @pytest.mark.parametrize("grad", [False, True])
-def test_rollout_equals_repeated_step_exactly(arch: str, grad: bool) -> None:
+def test_rollout_equals_repeated_step_exactly_with_autograd_and_to_rounding_without(
+    arch: str, grad: bool
+) -> None:
+    """With autograd, rollout and step share one code path: bit for bit. Without, rollout runs
+    the inference kernel (biases summed inside the matrix products): its internal frames equal
+    the stepped ones to float32 rounding (1e-6 of the largest value). The comparison is made on
+    the internal 129-vectors because the Euler conversion amplifies rounding where a raw 6-D
+    output is far from orthonormal. zerovel has no kernel and stays exact."""
     model = _model(arch, layers=2) if arch != "zerovel" else build_predictor(arch)
     history, goal = _history(3), _goal_for(model, 3)
     with torch.set_grad_enabled(grad):
         out = model.rollout(history, 9, goal=goal)
-        state, frames = model.encode(history), []
+        out6d = model.rollout_6d(history, 9, goal=goal)
+        state, frames, internal = model.encode(history), [], []
         for _ in range(9):
             frame, state = model.step(state, goal=goal)
             frames.append(frame)
-    assert torch.equal(out, torch.stack(frames, dim=1))
+            internal.append(getattr(state, "frame", None))
+    stepped = torch.stack(frames, dim=1)
+    if grad or arch == "zerovel":
+        assert torch.equal(out, stepped)
+        return
+    assert not out.requires_grad
+    stepped6d = torch.stack(internal, dim=1)
+    if state.heading is not None:
+        stepped6d = from_heading_frame(stepped6d, state.heading)
+    assert (out6d - stepped6d).abs().max() <= 1e-6 * stepped6d.abs().max()
+    assert torch.equal(out, pose6d_to_state(out6d))
 
 
 @pytest.mark.parametrize("arch", RECURRENT)
 def test_controlled_rollout_equals_repeated_step_exactly_for_every_placement(arch: str) -> None:
+    """On the autograd path (weights require grad); the inference kernel with controls is
+    compared with it in test_predict_fastpath.py."""
     history, goal = _history(3), _goal(3)
     for placement in _placements_for(arch):
         model = _model(arch, hidden=13, controls=placement)
         g = goal if model.takes_goal else None
         u = 0.01 * torch.randn(3, 6, model.controls_dim, generator=torch.Generator().manual_seed(2))
-        with torch.no_grad():
-            out = model.rollout(history, 6, u, g)
-            state, frames = model.encode(history), []
-            for k in range(6):
-                frame, state = model.step(state, u[:, k], g)
-                frames.append(frame)
+        out = model.rollout(history, 6, u, g)
+        assert out.requires_grad
+        state, frames = model.encode(history), []
+        for k in range(6):
+            frame, state = model.step(state, u[:, k], g)
+            frames.append(frame)
         assert torch.equal(out, torch.stack(frames, dim=1)), placement
 
 
@@ -140,16 +160,21 @@ def test_zero_controls_reproduce_the_uncontrolled_rollout_exactly(arch: str, gra
 
 @pytest.mark.parametrize("arch", ["basic", "residual", "pvred"])
 @pytest.mark.parametrize("layers", [1, 3])
-def test_inference_fast_path_is_bitwise_identical_to_the_autograd_path(
+def test_inference_fast_path_matches_the_autograd_path_to_float32_rounding(
     arch: str, layers: int
 ) -> None:
+    """Not bit for bit since the inference kernel sums the biases inside its matrix products:
+    within 1e-6 of the largest value (float32 rounding over 11 recurrent steps), compared on the
+    internal 129-vectors (the Euler conversion amplifies rounding for far from orthonormal raw
+    6-D outputs of a random model)."""
     model = _model(arch, hidden=13, layers=layers)
     history = _history(3)
     with torch.inference_mode():
-        fast = model.rollout(history, 11)
-    slow = model.rollout(history, 11)  # parameters require grad: the step-by-step path
+        fast = model.rollout_6d(history, 11)
+    slow = model.rollout_6d(history, 11)  # parameters require grad: the step-by-step path
     assert slow.requires_grad
-    assert torch.equal(fast, slow.detach())
+    slow = slow.detach()
+    assert (fast - slow).abs().max() <= 1e-6 * slow.abs().max()
 
 
 def test_zerovel_repeats_the_last_observed_frame_exactly() -> None:

@@ -37,6 +37,7 @@ from hrc_envs.episodes import Episode
 from hrc_envs.errors import HrcEnvsError, InvalidInputError, UnknownNameError
 from hrc_envs.kinematics.human import STATE_DIM
 from hrc_envs.predict.base import GOAL_DIM, MotionPredictor
+from hrc_envs.predict.recurrent import InferenceStepper, RecurrentPredictor
 
 __all__ = [
     "HUMAN_CONTROLLERS",
@@ -257,24 +258,54 @@ class ForecastHuman(_PredictorHuman):
 
 
 class GoalHuman(_PredictorHuman):
-    """Steps the goal-conditioned predictor once per control step with the task's goal."""
+    """Steps the goal-conditioned predictor once per control step with the task's goal.
+
+    A recurrent predictor in eval mode runs on its inference stepper
+    (:meth:`~hrc_envs.predict.recurrent.RecurrentPredictor.inference_stepper`: preallocated, no
+    autograd, goal features and the conversion to the MoGaze state in float64 NumPy), which
+    follows :meth:`MotionPredictor.step` to float32 rounding; any other predictor is stepped
+    through :meth:`MotionPredictor.step`. ``fast=False`` forces the latter.
+    """
 
     name = "goal"
     reactive = True
     predictor_kind = "goal"
 
+    def __init__(
+        self,
+        predictor: MotionPredictor | None = None,
+        *,
+        threads: int | None = 1,
+        fast: bool = True,
+    ) -> None:
+        super().__init__(predictor, threads=threads)
+        self.fast = bool(fast)
+        self._stepper: InferenceStepper | None = None
+
     def reset(self, episode: Episode, horizon: int) -> None:
         super().reset(episode, horizon)
         assert self.predictor is not None
+        self._stepper = self._state = None
         with self.context:
-            self._state = self.predictor.encode(self._history(episode))
+            model = self.predictor
+            if self.fast and isinstance(model, RecurrentPredictor) and not model.training:
+                self._stepper = model.inference_stepper(self._history(episode))
+            else:
+                self._state = model.encode(self._history(episode))
 
     def step(self, goal: np.ndarray | None) -> np.ndarray:
         assert self.predictor is not None
+        if self._stepper is not None:
+            if goal is None:
+                self._goal_tensor(goal)  # raises the same error as the generic path
+            with self.context:
+                frame = self._stepper.step(goal)
+            self.t += 1
+            return frame.copy()
         with self.context:
-            frame, self._state = self.predictor.step(self._state, None, self._goal_tensor(goal))
+            out, self._state = self.predictor.step(self._state, None, self._goal_tensor(goal))
         self.t += 1
-        return frame[0].double().numpy()
+        return out[0].double().numpy()
 
 
 class OptimizedHuman(_PredictorHuman):

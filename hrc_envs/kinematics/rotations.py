@@ -276,7 +276,24 @@ def rotation_6d_to_matrix(d6: torch.Tensor) -> torch.Tensor:
 def euler_xyz_to_rotation_6d(angles: torch.Tensor) -> torch.Tensor:
     """6-D representation of intrinsic XYZ Euler angles: ``[..., 3]`` rad -> ``[..., 6]``."""
     angles = _checked(angles, (3,), "angles", "euler_xyz_to_rotation_6d")
-    return matrix_to_rotation_6d(euler_xyz_to_matrix(angles))
+    # the first two columns of euler_xyz_to_matrix, by the same expressions (bit for bit) but
+    # without the third column and the intermediate matrix
+    s = torch.sin(angles)
+    c = torch.cos(angles)
+    sa, sb, sc = s.unbind(-1)
+    ca, cb, cc = c.unbind(-1)
+    sab, cab = sa * sb, ca * sb
+    return torch.stack(
+        (
+            cb * cc,
+            ca * sc + sab * cc,
+            sa * sc - cab * cc,
+            -cb * sc,
+            ca * cc - sab * sc,
+            sa * cc + cab * sc,
+        ),
+        dim=-1,
+    )
 
 
 def rotation_6d_to_euler_xyz(d6: torch.Tensor) -> torch.Tensor:

@@ -24,6 +24,14 @@ step (the recurrent product for the next step comes with it). Gate order and equ
 :class:`torch.nn.GRU` (``r, z, n``; ``n = tanh(W_in x + b_in + r * (W_hn h + b_hn))``,
 ``h' = (1 - z) * n + z * h``).
 
+**Inference** (eval mode, nothing requiring grad): :meth:`RecurrentPredictor.rollout_6d` runs
+:class:`_Kernel`, the same network on preallocated buffers with the weights laid out once for
+``mm`` (bias as an extra input row; NumPy's BLAS for one history on the CPU), controls and goals
+included; it agrees with the autograd path to float32 rounding, not bit for bit, and zero
+controls still reproduce the uncontrolled rollout exactly. Environments step one history with
+:class:`InferenceStepper` (:meth:`RecurrentPredictor.inference_stepper`). With autograd,
+:meth:`rollout_6d` and :meth:`step` share one code path and agree bit for bit.
+
 **Dropout** (training mode only) follows Keras' ``GRU(dropout, recurrent_dropout)`` which the
 thesis's 0.2/0.2 refer to: one mask per sequence on every layer's input and one on the hidden state
 fed to the recurrent weights (not on the state carried forward). Masks are drawn in :meth:`encode`
@@ -34,14 +42,17 @@ from __future__ import annotations
 
 import copy
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import replace
 from typing import Any, ClassVar, NamedTuple
 
+import numpy as np
 import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
 
 from hrc_envs.errors import InvalidInputError
+from hrc_envs.kinematics.human import STATE_DIM
 from hrc_envs.predict.base import GOAL_DIM, MotionPredictor
 from hrc_envs.predict.config import PredictorConfig
 from hrc_envs.predict.controls import PLACEMENTS, ControlPlacement
@@ -56,7 +67,13 @@ from hrc_envs.predict.representation import (
     to_heading_frame,
 )
 
-__all__ = ["DropoutMasks", "RecurrentPredictor", "RecurrentState"]
+__all__ = [
+    "DropoutMasks",
+    "InferenceStepper",
+    "RecurrentPredictor",
+    "RecurrentState",
+    "rotation_6d_to_euler_numpy",
+]
 
 
 class DropoutMasks(NamedTuple):
@@ -110,10 +127,383 @@ class _Weights(NamedTuple):
 
 def _gru(gi: Tensor, gh: Tensor, h: Tensor, hidden: int) -> Tensor:
     """One GRU update from input and recurrent pre-activations ``[B, 3H]`` (torch.nn.GRU maths)."""
-    two = 2 * hidden
-    rz = torch.sigmoid(gi[..., :two] + gh[..., :two])
-    n = torch.tanh(torch.addcmul(gi[..., two:], rz[..., :hidden], gh[..., two:]))
-    return torch.lerp(n, h, rz[..., hidden:two])
+    # split, not slicing: under autograd one SplitBackward per tensor instead of one
+    # SliceBackward (a full-size zero gradient and a copy) per slice; same views, same values
+    sizes = (2 * hidden, hidden)
+    gi_rz, gi_n = gi.split(sizes, -1)
+    gh_rz, gh_n = gh.split(sizes, -1)
+    r, z = torch.sigmoid(gi_rz + gh_rz).split(hidden, -1)
+    n = torch.tanh(torch.addcmul(gi_n, r, gh_n))
+    return torch.lerp(n, h, z)
+
+
+_POOL_SIZE = 4
+"""Idle inference kernels kept per model (one per recent batch size, dtype and device)."""
+
+
+class _KernelWeights(NamedTuple):
+    """Weights of :class:`_Kernel`, transposed to ``[in, out]`` (contiguous) with the bias as an
+    extra input row (the kernel's inputs end or start with a constant 1): one ``mm`` per product.
+
+    Attributes:
+        encoder: ``(W_ih, b_ih)`` of the first layer as stored (the encoder's one GEMM).
+        decoder_in: ``[K, 3H]`` the first layer's input weights for a decoder row's input slice
+            (see :class:`_Kernel`; zero rows for the base x, y that PVRED does not see).
+        fused: per layer ``[H + 1, R_l + 3H]`` the fused weights with the bias row last.
+        recurrent_top: ``[H + 1, 3H]`` the top layer's recurrent weights (encoder steps).
+        b_hh: per layer ``[3H]`` recurrent biases (the gates of a zero state).
+    """
+
+    encoder: tuple[Tensor, Tensor]
+    decoder_in: Tensor
+    fused: tuple[Tensor, ...]
+    recurrent_top: Tensor
+    b_hh: tuple[Tensor, ...]
+
+    @staticmethod
+    def build(model: RecurrentPredictor) -> _KernelWeights:
+        w = model._weights()
+        pose, goal = POSE6D_DIM, GOAL_DIM if model.config.goal else 0
+        w_in, b_in = w.w_ih[0], w.b_ih[0]
+        # a decoder row's input slice: [goal (6)?, 1, x (129), d (129, PVRED only)]
+        rows = [w_in[:, pose - 2 + pose :].t()] if goal else []
+        rows.append(b_in[None])
+        if model.velocity_input:
+            rows += [w_in.new_zeros(2, w_in.shape[0]), w_in[:, : pose - 2 + pose].t()]
+        else:
+            rows.append(w_in[:, :pose].t())
+        fused = tuple(
+            torch.cat((fw.t(), fb[None]), 0).contiguous()
+            for fw, fb in zip(w.fused_w, w.fused_b, strict=True)
+        )
+        top = torch.cat((w.w_hh[-1].t(), w.b_hh[-1][None]), 0).contiguous()
+        return _KernelWeights(
+            (w_in.detach(), b_in.detach()),
+            torch.cat(rows, 0).contiguous(),
+            fused,
+            top,
+            tuple(b.detach() for b in w.b_hh),
+        )
+
+
+class _Kernel:
+    """The inference-only GRU encoder-decoder on preallocated buffers (no autograd).
+
+    The decoder alternates between two rows ``[B, W]`` laid out as ``[goal features (6, goal
+    models only), 1, x (129), d (129), gates (3H)]``: ``x`` the frame, ``d`` the network output
+    that led to it (PVRED's velocity input), ``gates`` the top layer's recurrent pre-activations
+    for the next step. A row's ``[goal, 1, x, d]`` slice is the next step's GRU input as it lies
+    (weights reordered to match, the base x, y given zero weights, the constant 1 multiplying the
+    bias row), and the top layer's fused product writes ``d`` and the gates straight into the
+    other row. Per decoder step and layer: two ``mm`` and six element-wise operations. Every view
+    is made once here (a view made from Python costs about as much as a small operation).
+
+    Build it outside inference mode (``torch.inference_mode(False)``, no grad): its buffers are
+    then normal tensors that the in-place steps may update in any mode; none requires grad, so no
+    graph is recorded either way.
+
+    Args:
+        model: the predictor (eval mode, inference).
+        inputs: ``[B, T, D]`` encoder inputs (:meth:`RecurrentPredictor._prepare`).
+        frame: ``[B, 129]`` the first decoder frame; velocity: ``[B, 129]`` its velocity (PVRED).
+    """
+
+    def __init__(
+        self, model: RecurrentPredictor, batch: int, dtype: torch.dtype, device: torch.device
+    ) -> None:
+        cfg = model.config
+        self.weights = model._kernel_weights()
+        size, layers, pose = cfg.hidden, cfg.layers, POSE6D_DIM
+        two, three = 2 * size, 3 * size
+        self.size, self.layers, self.residual = size, layers, model.residual
+        self.key = (batch, dtype, device)
+        opts = {"dtype": dtype, "device": device}
+        pre = (GOAL_DIM if cfg.goal else 0) + 1
+        base = pre + pose
+        gates = base + pose
+        rows = torch.empty(2, batch, gates + three, **opts)
+        rows[:, :, : pre - 1].zero_()
+        rows[:, :, pre - 1].fill_(1.0)
+        self.k = 0
+        self.goal = rows[:, :, : pre - 1].unbind(0)
+        self.x = rows[:, :, pre:base].unbind(0)
+        self.d = rows[:, :, base:gates].unbind(0)
+        self.dg = rows[:, :, base:].unbind(0)  # [d | gates]: the top layer's mm output
+        self.gates = rows[:, :, gates:].unbind(0)
+        self.feat = rows[:, :, : gates if model.velocity_input else base].unbind(0)
+        self.top_gh = tuple(
+            zip(
+                rows[:, :, gates : gates + two].unbind(0),
+                rows[:, :, gates + two :].unbind(0),
+                strict=True,
+            )
+        )
+        # hidden states with a constant 1 appended (the bias row of the fused weights)
+        h_aug = torch.ones(layers, batch, size + 1, **opts)
+        h_aug[:, :, :size].zero_()
+        self.h_aug = h_aug.unbind(0)
+        self.h = h_aug[:, :, :size].unbind(0)
+        rz = torch.empty(layers, batch, two, **opts)
+        self.rz = tuple(
+            zip(rz.unbind(0), rz[:, :, :size].unbind(0), rz[:, :, size:].unbind(0), strict=True)
+        )
+        self.n = torch.empty(layers, batch, size, **opts).unbind(0)
+        self.gi0 = torch.empty(batch, three, **opts)
+        self.gi0_parts = (self.gi0[:, :two], self.gi0[:, two:])
+        # lower layers: [next layer's input gates | own recurrent gates]
+        low = torch.empty(max(layers - 1, 1), batch, 2 * three, **opts)
+        self.low = low.unbind(0)
+        self.low_gi = tuple(
+            zip(low[:, :, :two].unbind(0), low[:, :, two:three].unbind(0), strict=True)
+        )
+        self.low_gh = tuple(
+            zip(
+                low[:, :, three : three + two].unbind(0),
+                low[:, :, three + two :].unbind(0),
+                strict=True,
+            )
+        )
+        self._h_all = h_aug[:, :, :size]
+        self._low_gh_all = low[:, :, three:]
+        self._top_out = rows[0, :, gates:]
+        self._goal_all = rows[:, :, : pre - 1]
+        # The products: for one history on the CPU NumPy's BLAS call (OpenBLAS) on views of the
+        # same memory, which is about a third faster than torch.mm for these GEMVs (measured
+        # by benchmarks/predictor.py); torch.mm otherwise. Both take ``out=``.
+        use_np = device.type == "cpu" and batch == 1 and dtype in (torch.float32, torch.float64)
+        conv: Callable[[Tensor], Any] = Tensor.numpy if use_np else (lambda t: t)
+        self.mm: Callable[..., Any] = np.dot if use_np else torch.mm
+        w = self.weights
+        self.mm_feat = tuple(conv(t) for t in self.feat)
+        self.mm_gi0 = conv(self.gi0)
+        self.mm_dec_w = conv(w.decoder_in)
+        self.mm_fused_w = tuple(conv(t) for t in w.fused)
+        self.mm_rec_w = conv(w.recurrent_top)
+        self.mm_h = tuple(conv(t) for t in self.h_aug)
+        self.mm_low = tuple(conv(t) for t in self.low)
+        self.mm_dg = tuple(conv(t) for t in self.dg)
+        self.mm_top_out = conv(self._top_out)
+
+    def start(self, inputs: Tensor, frame: Tensor, velocity: Tensor | None) -> _Kernel:
+        """Run the encoder over ``inputs [B, T, D]`` from a zero state; the first decoder frame
+        is ``frame [B, 129]`` with ``velocity [B, 129]`` (PVRED). Returns self."""
+        weights, three, top = self.weights, 3 * self.size, self.layers - 1
+        self.k = 0
+        self._h_all.zero_()
+        self._goal_all.zero_()
+        if top:
+            self._low_gh_all.copy_(torch.stack(tuple(b for b in weights.b_hh[:-1]))[:, None])
+        top_out = self._top_out
+        top_out.copy_(weights.b_hh[-1])
+        if inputs.shape[1]:
+            two = 2 * self.size
+            w_in, b_in = weights.encoder
+            gi_all = F.linear(inputs, w_in, b_in)
+            enc = zip(gi_all[..., :two].unbind(1), gi_all[..., two:three].unbind(1), strict=True)
+            cell, mm, low_gi = self._cell, self.mm, self.low_gi
+            fused, h_aug, low = self.mm_fused_w, self.mm_h, self.mm_low
+            top_w, out = self.mm_rec_w, self.mm_top_out
+            for gi in enc:
+                for layer in range(top):
+                    cell(layer, gi, 0)
+                    mm(h_aug[layer], fused[layer], out=low[layer])
+                    gi = low_gi[layer]
+                cell(top, gi, 0)
+                mm(h_aug[top], top_w, out=out)
+        self.x[0].copy_(frame)
+        if velocity is not None:
+            self.d[0].copy_(velocity)
+        return self
+
+    def _cell(self, layer: int, gi: tuple[Tensor, Tensor], k: int) -> None:
+        """GRU update of ``layer`` from input gates ``gi`` (``[B, 2H]`` for r, z and ``[B, H]``
+        for n); the recurrent ones are row ``k``'s (top layer) or the layer's own."""
+        gh_rz, gh_n = self.top_gh[k] if layer == self.layers - 1 else self.low_gh[layer]
+        rz, r, z = self.rz[layer]
+        n, h = self.n[layer], self.h[layer]
+        torch.add(gi[0], gh_rz, out=rz).sigmoid_()
+        torch.addcmul(gi[1], r, gh_n, out=n).tanh_()
+        torch.lerp(n, h, z, out=h)
+
+    @property
+    def frame(self) -> Tensor:
+        """The current frame ``[B, 129]`` (model frame; a view, overwritten by the next step)."""
+        return self.x[self.k]
+
+    @property
+    def velocity(self) -> Tensor:
+        """The current velocity input ``[B, 129]`` (PVRED; a view)."""
+        return self.d[self.k]
+
+    @property
+    def goal_features(self) -> Tensor:
+        """Where the next step reads its goal features ``[B, 6]`` (goal models)."""
+        return self.goal[self.k]
+
+    def step(self, hidden_u: Tensor | None = None, output_u: Tensor | None = None) -> Tensor:
+        """One decoder step; returns the new frame (see :attr:`frame`).
+
+        Controls (:mod:`hrc_envs.predict.controls`) on the pose and velocity inputs are added to
+        :attr:`frame` and :attr:`velocity` before the call; ``hidden_u [B, H]`` is added to the
+        top layer's state (and its recurrent product to the gates), ``output_u [B, 129]`` to the
+        output, as :meth:`RecurrentPredictor._advance` does.
+        """
+        top, k, mm, fused = self.layers - 1, self.k, self.mm, self.mm_fused_w
+        nxt = 1 - k
+        mm(self.mm_feat[k], self.mm_dec_w, out=self.mm_gi0)
+        gi = self.gi0_parts
+        for layer in range(top):
+            self._cell(layer, gi, k)
+            mm(self.mm_h[layer], fused[layer], out=self.mm_low[layer])
+            gi = self.low_gi[layer]
+        if hidden_u is not None:
+            self.h[top].add_(hidden_u)
+            self.gates[k].add_(torch.mm(hidden_u, self.weights.recurrent_top[: self.size]))
+        self._cell(top, gi, k)
+        mm(self.mm_h[top], fused[top], out=self.mm_dg[nxt])
+        if output_u is not None:
+            self.d[nxt].add_(output_u)
+        x = self.x[nxt]
+        if self.residual:
+            torch.add(self.x[k], self.d[nxt], out=x)
+        else:
+            x.copy_(self.d[nxt])
+        self.k = nxt
+        return x
+
+
+class InferenceStepper:
+    """Step-by-step prediction of one history for environments: no autograd, preallocated.
+
+    Made by :meth:`RecurrentPredictor.inference_stepper`. Equal to :meth:`~RecurrentPredictor.
+    encode` followed by :meth:`~RecurrentPredictor.step` with the same goals, to float rounding
+    (tested to 1e-6): the GRU runs on :class:`_Kernel`, the goal features and the conversion back
+    to a MoGaze state are computed in float64 NumPy from the float32 frame, which is where the
+    last bits differ (the network itself only ever sees its own float32 state).
+    """
+
+    def __init__(self, model: RecurrentPredictor, history: Tensor) -> None:
+        if history.dim() != 3 or history.shape[0] != 1:
+            raise InvalidInputError(
+                f"an inference stepper takes one history [1, k, 66], got {list(history.shape)}"
+            )
+        self.takes_goal = model.takes_goal
+        with torch.inference_mode(False), torch.no_grad():  # see _Kernel
+            inputs, frame, velocity, heading = model._prepare(history.detach())
+            kernel = _Kernel(model, 1, frame.dtype, frame.device)
+            self._kernel = kernel.start(inputs, frame, velocity)
+        if heading is None:
+            self._frame = (0.0, 0.0, 1.0, 0.0)
+        else:
+            self._frame = tuple(float(t[0]) for t in heading)
+        self._x = [x[0].numpy() for x in kernel.x]
+        self._g = [g[0].numpy() for g in kernel.goal]
+        self._state = np.empty(STATE_DIM)
+
+    def step(self, goal: np.ndarray | None = None) -> np.ndarray:
+        """The next state ``[66]`` (float64, m and rad; a buffer overwritten by the next call);
+        ``goal [6]`` world-frame palm and base targets (m) for goal-conditioned models."""
+        kernel = self._kernel
+        if self.takes_goal:
+            if goal is None:
+                raise InvalidInputError("a goal-conditioned predictor needs a goal [6] every step")
+            self._goal_features(np.asarray(goal, dtype=np.float64), self._x[kernel.k])
+        elif goal is not None:
+            raise InvalidInputError("this predictor takes no goal; pass goal=None")
+        kernel.step()
+        return self._to_state(self._x[kernel.k])
+
+    def _goal_features(self, goal: np.ndarray, x: np.ndarray) -> None:
+        """:func:`~hrc_envs.predict.goal.relative_goal_features` of the goal in the model frame."""
+        if goal.shape != (GOAL_DIM,) or not np.isfinite(goal).all():
+            raise InvalidInputError(f"goal must be a finite [{GOAL_DIM}] array, got {goal!r}")
+        ox, oy, cos, sin = self._frame
+        px, py, pz, bx, by, bz = goal.tolist()
+        x0, y0, z0, ax, ay = x[:5].tolist()
+        # world -> model frame (goal_to_frame), then relative to the current base
+        gx = [cos * (px - ox) + sin * (py - oy), cos * (bx - ox) + sin * (by - oy)]
+        gy = [cos * (py - oy) - sin * (px - ox), cos * (by - oy) - sin * (bx - ox)]
+        inv = 1.0 / math.sqrt(ax * ax + ay * ay + 1e-12)
+        c, s = ax * inv, ay * inv
+        feats = self._g[self._kernel.k]
+        for i, gz in enumerate((pz, bz)):
+            dx, dy = gx[i] - x0, gy[i] - y0
+            feats[3 * i] = c * dx + s * dy
+            feats[3 * i + 1] = c * dy - s * dx
+            feats[3 * i + 2] = gz - z0
+
+    def _to_state(self, x: np.ndarray) -> np.ndarray:
+        """A model-frame internal pose ``[129]`` to the world MoGaze state (float64)."""
+        ox, oy, cos, sin = self._frame
+        v = x.astype(np.float64)
+        out = self._state
+        # base position and the base rotation's two columns, back to the world frame
+        px, py, pz, ax, ay, az, bx, by, bz = v[:9].tolist()
+        out[:3] = (cos * px - sin * py + ox, sin * px + cos * py + oy, pz)
+        v[3:9] = (
+            cos * ax - sin * ay,
+            sin * ax + cos * ay,
+            az,
+            cos * bx - sin * by,
+            sin * bx + cos * by,
+            bz,
+        )
+        angles = out[3:].reshape(-1, 3)  # a view: out is contiguous
+        _rotation_6d_to_euler_into(v[3:].reshape(-1, 6).T, angles.T)
+        return out
+
+
+def _poses_to_states_numpy(
+    poses: np.ndarray, frame: tuple[float, float, float, float]
+) -> np.ndarray:
+    """Model-frame internal poses ``[T, 129]`` to world MoGaze states ``[T, 66]`` (float64).
+
+    ``frame``: the heading frame's (x, y, cos, sin) (identity ``(0, 0, 1, 0)`` for models
+    without one); as :func:`from_heading_frame` then :func:`pose6d_to_state`, in float64.
+    """
+    ox, oy, cos, sin = frame
+    v = poses.astype(np.float64)
+    steps = v.shape[0]
+    out = np.empty((steps, STATE_DIM))
+    if (cos, sin) != (1.0, 0.0) or (ox, oy) != (0.0, 0.0):
+        bx, by = v[:, 0:9:3].copy(), v[:, 1:9:3]  # base position, base 6-D columns
+        v[:, 0:9:3] = cos * bx - sin * by
+        v[:, 1:9:3] = sin * bx + cos * by
+        v[:, 0] += ox
+        v[:, 1] += oy
+    out[:, :3] = v[:, :3]
+    angles = np.empty((steps * (STATE_DIM - 3) // 3, 3))
+    _rotation_6d_to_euler_into(v[:, 3:].reshape(-1, 6).T, angles.T)
+    out[:, 3:] = angles.reshape(steps, -1)
+    return out
+
+
+def _rotation_6d_to_euler_into(d6: np.ndarray, out: np.ndarray) -> None:
+    """:func:`rotation_6d_to_euler_numpy` on ``d6 [6, N]`` into ``out [3, N]`` (float64)."""
+    x1, y1, z1, x2, y2, z2 = d6
+    n1 = np.sqrt(x1 * x1 + y1 * y1 + z1 * z1)
+    np.maximum(n1, 1e-12, out=n1)
+    x1, y1, z1 = x1 / n1, y1 / n1, z1 / n1
+    dot = x1 * x2 + y1 * y2 + z1 * z2
+    x2, y2, z2 = x2 - dot * x1, y2 - dot * y1, z2 - dot * z1
+    n2 = np.sqrt(x2 * x2 + y2 * y2 + z2 * z2)
+    np.maximum(n2, 1e-12, out=n2)
+    x2, y2, z2 = x2 / n2, y2 / n2, z2 / n2
+    np.arctan2(x1 * z2 - z1 * x2, x1 * y2 - y1 * x2, out=out[0])  # atan2(-R12, R22)
+    np.arcsin(np.clip(y1 * z2 - z1 * y2, -1.0, 1.0), out=out[1])  # asin(R02)
+    np.arctan2(-x2, x1, out=out[2])  # atan2(-R01, R00)
+
+
+def rotation_6d_to_euler_numpy(d6: np.ndarray) -> np.ndarray:
+    """``[N, 6]`` (not necessarily orthonormal) -> intrinsic XYZ Euler ``[N, 3]`` (rad), float64.
+
+    The NumPy twin of :func:`hrc_envs.predict.representation.pose6d_to_state`'s conversion
+    (Gram-Schmidt, then ``b = asin(R02)``, ``a = atan2(-R12, R22)``, ``c = atan2(-R01, R00)``).
+    """
+    d6 = np.asarray(d6, dtype=np.float64)
+    out = np.empty((d6.shape[0], 3))
+    _rotation_6d_to_euler_into(d6.T, out.T)
+    return out
 
 
 class RecurrentPredictor(MotionPredictor):
@@ -279,7 +669,7 @@ class RecurrentPredictor(MotionPredictor):
                     h[layer] = _gru(gi, gates[layer], h[layer], hidden)
                     if layer < layers - 1:
                         o = F.linear(h[layer], w.fused_w[layer], w.fused_b[layer])
-                        gi, gates[layer] = o[:, :three], o[:, three:]
+                        gi, gates[layer] = o.split(three, 1)
                     else:
                         gates[layer] = F.linear(h[layer], w.w_hh[layer], w.b_hh[layer])
             return tuple(h), tuple(gates)
@@ -324,7 +714,7 @@ class RecurrentPredictor(MotionPredictor):
             if pl.output is not None:
                 out_u = u if pl.output == "u" else du
         if self.velocity_input:
-            parts = [a[:, 2:], b]
+            parts = [a.split((2, POSE6D_DIM - 2), 1)[1], b]  # split: see _gru
         else:
             parts = [a]
         if goal is not None:
@@ -347,9 +737,8 @@ class RecurrentPredictor(MotionPredictor):
                     gh = gh + F.linear(hidden_u, w.w_hh[layer])
                 h = _gru(gi, gh, h, size)
                 o = F.linear(h, w.fused_w[layer], w.fused_b[layer])
-                rows = self._rows[layer]
-                gi = o[:, :rows]
-                new_g.append(o[:, rows:])  # type: ignore[union-attr]
+                gi, g_next = o.split((self._rows[layer], 3 * size), 1)
+                new_g.append(g_next)  # type: ignore[union-attr]
                 new_h.append(h)
             d = gi
         else:
@@ -411,105 +800,118 @@ class RecurrentPredictor(MotionPredictor):
         hidden, gates = self._run_encoder(inputs, masks, self._weights())
         return RecurrentState(hidden, gates, frame, velocity, None, heading, masks)
 
-    def _needs_autograd(self, history: Tensor) -> bool:
+    def _needs_autograd(self, *inputs: Any) -> bool:
+        """Whether a rollout of these tensors (None and non-tensors ignored) records a graph."""
         if not torch.is_grad_enabled():
             return False
-        return history.requires_grad or any(p.requires_grad for p in self.parameters())
+        if any(isinstance(t, Tensor) and t.requires_grad for t in inputs):
+            return True
+        return any(p.requires_grad for p in self.parameters())
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()  # pickling and deepcopy: without the inference caches
+        state.pop("_kernel_cache", None)
+        state.pop("_kernel_pool", None)
+        return state
+
+    def _kernel_weights(self) -> _KernelWeights:
+        """The inference kernel's weight layout (cached until a parameter changes)."""
+        params = (self.input_weight, self.input_bias, *self.fused_weight, *self.fused_bias)
+        key = tuple((p.data_ptr(), p._version, p.dtype, p.device) for p in params)
+        cached = self.__dict__.get("_kernel_cache")
+        if cached is not None and cached[0] == key:
+            return cached[1]
+        with torch.inference_mode(False), torch.no_grad():  # normal tensors, usable anywhere
+            weights = _KernelWeights.build(self)
+        self.__dict__["_kernel_cache"] = (key, weights)
+        return weights
 
     def _rollout_fast(
-        self, inputs: Tensor, frame: Tensor, velocity: Tensor | None, horizon: int
+        self,
+        inputs: Tensor,
+        frame: Tensor,
+        velocity: Tensor | None,
+        horizon: int,
+        controls: Tensor | None = None,
+        goal: Tensor | None = None,
     ) -> Tensor:
-        """Inference-only encoder + decoder on preallocated buffers: ``[B, horizon, 129]``.
+        """Inference-only encoder + decoder (:class:`_Kernel`): ``[B, horizon, 129]``.
 
-        No autograd, controls, goal or dropout. The same operations on the same memory layouts
-        as :meth:`_run_encoder` + :meth:`_advance`, so the result is bitwise identical (tested),
-        but every view is made once and every result is written in place: about 10 tensor
-        operations per decoder step and layer count 1 instead of 17.
+        No autograd or dropout; ``controls [B, horizon, C]`` (validated) and ``goal`` (in the
+        model frame, ``[B, 6]`` or ``[B, horizon, 6]``) as in :meth:`rollout_6d`. Equal to
+        :meth:`_run_encoder` + :meth:`_advance` to float rounding (the biases are summed inside
+        the matrix products and the weights are laid out for ``mm``, so the last bits differ;
+        tested to 1e-6 relative), with 6 tensor operations per decoder step and layer count 1
+        instead of 17. Controls only add (in place) to the same values as in :meth:`_advance`,
+        so zero controls reproduce this path's uncontrolled rollout bit for bit.
         """
-        cfg = self.config
-        size, layers = cfg.hidden, cfg.layers
-        two, three, top, pose_dim = 2 * size, 3 * size, cfg.layers - 1, POSE6D_DIM
-        w = self._weights()
-        batch, steps = inputs.shape[:2]
-        opts = {"dtype": frame.dtype, "device": frame.device}
-        h = [torch.zeros(batch, size, **opts) for _ in range(layers)]
-        rz = [torch.empty(batch, two, **opts) for _ in range(layers)]
-        r = [t[:, :size] for t in rz]
-        z = [t[:, size:] for t in rz]
-        n = [torch.empty(batch, size, **opts) for _ in range(layers)]
-        o = [torch.empty(batch, rows + three, **opts) for rows in self._rows]
-        w_t = [m.t() for m in w.fused_w]
-        o_gi = [(t[:, :two], t[:, two:three]) for t in o[:-1]]
-        o_gh = [
-            (t[:, rows : rows + two], t[:, rows + two :])
-            for t, rows in zip(o, self._rows, strict=True)
-        ]
-        gh = [(b[:two].expand(batch, two), b[two:].expand(batch, size)) for b in w.b_hh]
-        sigmoid_, tanh_, add, addcmul, addmm, lerp = (
-            torch.Tensor.sigmoid_, torch.Tensor.tanh_, torch.add, torch.addcmul, torch.addmm,
-            torch.lerp,
-        )  # fmt: skip
+        pl = self._placement
+        none: tuple[None, ...] = (None,) * horizon
+        terms: dict[str, Sequence[Tensor | None]] = {}
+        if controls is not None:
+            u = self._pad(controls)
+            seqs = {"u": u.unbind(1)}
+            if pl.uses_difference:
+                seqs["du"] = torch.cat((u[:, :1], u[:, 1:] - u[:, :-1]), dim=1).unbind(1)
+            for where in ("pose", "velocity", "hidden", "output"):
+                term = getattr(pl, where)
+                if term is not None:
+                    terms[where] = seqs[term]
+        pose_u, vel_u = terms.get("pose"), terms.get("velocity")
+        hidden_u, output_u = terms.get("hidden", none), terms.get("output", none)
+        goals: Sequence[Tensor] | None = None
+        if goal is not None:
+            goals = goal.unbind(1) if goal.dim() == 3 else (goal,) * horizon
+        kernel = self._kernel(frame)
+        try:
+            kernel.start(inputs, frame, velocity)
+            out = torch.empty(horizon, *frame.shape, dtype=frame.dtype, device=frame.device)
+            step = kernel.step
+            for k, x in enumerate(out.unbind(0)):
+                if pose_u is not None:
+                    kernel.frame.add_(pose_u[k])  # type: ignore[arg-type]
+                if vel_u is not None:
+                    kernel.velocity.add_(vel_u[k])  # type: ignore[arg-type]
+                if goals is not None:
+                    kernel.goal_features.copy_(relative_goal_features(kernel.frame, goals[k]))
+                x.copy_(step(hidden_u[k], output_u[k]))
+        finally:
+            pool = self._kernels
+            pool[kernel.key] = kernel
+            while len(pool) > _POOL_SIZE:  # many batch sizes: keep the latest few
+                pool.pop(next(iter(pool)))
+        return out.transpose(0, 1)
 
-        def cell(layer: int, gi_rz: Tensor, gi_n: Tensor) -> None:
-            g_rz, g_n = gh[layer]
-            sigmoid_(add(gi_rz, g_rz, out=rz[layer]))
-            tanh_(addcmul(gi_n, r[layer], g_n, out=n[layer]))
-            lerp(n[layer], h[layer], z[layer], out=h[layer])
+    @property
+    def _kernels(self) -> dict[tuple[Any, ...], _Kernel]:
+        """Idle rollout kernels by (batch, dtype, device): their buffers are reused."""
+        kernels = self.__dict__.get("_kernel_pool")
+        if kernels is None:
+            kernels = self.__dict__["_kernel_pool"] = {}
+        return kernels
 
-        if steps:
-            gi_all = F.linear(inputs, w.w_ih[0], w.b_ih[0])
-            enc_rz, enc_n = gi_all[..., :two].unbind(1), gi_all[..., two:].unbind(1)
-            enc_top = torch.empty(batch, three, **opts)
-            enc_gh = (enc_top[:, :two], enc_top[:, two:])
-            w_hh_top = w.w_hh[top].t()
-            for t in range(steps):
-                gi_rz, gi_n = enc_rz[t], enc_n[t]
-                for layer in range(layers):
-                    cell(layer, gi_rz, gi_n)
-                    if layer < top:
-                        addmm(w.fused_b[layer], h[layer], w_t[layer], out=o[layer])
-                        gi_rz, gi_n = o_gi[layer]
-                        gh[layer] = o_gh[layer]
-                    else:
-                        addmm(w.b_hh[layer], h[layer], w_hh_top, out=enc_top)
-                        gh[layer] = enc_gh
-        feat = torch.empty(batch, self.input_dim, **opts)
-        gi0 = torch.empty(batch, three, **opts)
-        gi0_rz, gi0_n = gi0[:, :two], gi0[:, two:]
-        w_in = w.w_ih[0].t()
-        out = torch.empty(batch, horizon, pose_dim, **opts)
-        frames = out.unbind(1)
-        d = o[top][:, :pose_dim]
-        if self.velocity_input:
-            assert velocity is not None
-            feat_pose, feat_vel = feat[:, : pose_dim - 2], feat[:, pose_dim - 2 :]
-            rests = out[..., 2:].unbind(1)
-            feat_pose.copy_(frame[:, 2:])
-            feat_vel.copy_(velocity)
-        else:
-            feat.copy_(frame)
-        prev = frame
-        for k in range(horizon):
-            addmm(w.b_ih[0], feat, w_in, out=gi0)
-            gi_rz, gi_n = gi0_rz, gi0_n
-            for layer in range(layers):
-                cell(layer, gi_rz, gi_n)
-                addmm(w.fused_b[layer], h[layer], w_t[layer], out=o[layer])
-                if layer < top:
-                    gi_rz, gi_n = o_gi[layer]
-                gh[layer] = o_gh[layer]
-            x = frames[k]
-            if self.residual:
-                add(prev, d, out=x)
-            else:
-                x.copy_(d)
-            if self.velocity_input:
-                feat_pose.copy_(rests[k])
-                feat_vel.copy_(d)
-            else:
-                feat.copy_(x)
-            prev = x
-        return out
+    def _kernel(self, like: Tensor) -> _Kernel:
+        """An idle kernel for ``like``'s batch, dtype and device, taken from the pool (a new one
+        when none is idle, e.g. in a nested or concurrent call, or after a weight change)."""
+        key = (like.shape[0], like.dtype, like.device)
+        kernel = self._kernels.pop(key, None)
+        if kernel is None or kernel.weights is not self._kernel_weights():
+            with torch.inference_mode(False), torch.no_grad():  # see _Kernel
+                kernel = _Kernel(self, *key)
+        return kernel
+
+    def inference_stepper(self, history: Tensor) -> InferenceStepper:
+        """A fast batch-1 :meth:`encode` + :meth:`step` for environments (eval mode only).
+
+        Args:
+            history: ``[1, k, 66]`` observed states.
+
+        Returns:
+            An :class:`InferenceStepper`; its ``step(goal)`` returns the next state ``[66]``.
+        """
+        if self.training:
+            raise InvalidInputError("inference_stepper needs the model in eval mode (model.eval())")
+        return InferenceStepper(self, self._check_history(history))
 
     def rollout_6d(
         self,
@@ -521,16 +923,9 @@ class RecurrentPredictor(MotionPredictor):
         generator: torch.Generator | None = None,
     ) -> Tensor:
         horizon = self._check_horizon(horizon)
-        if (
-            controls is None
-            and goal is None
-            and not self.config.goal
-            and not self.training
-            and isinstance(history, Tensor)
-            and not self._needs_autograd(history)
-        ):
-            inputs, frame, velocity, heading = self._prepare(history)
-            out = self._rollout_fast(inputs, frame, velocity, horizon)
+        fast = self._fast_rollout(history, horizon, controls, goal)
+        if fast is not None:
+            out, heading = fast
             return out if heading is None else from_heading_frame(out, heading)
         state = self.encode(history, generator=generator)
         batch = state.frame.shape[0]
@@ -552,22 +947,37 @@ class RecurrentPredictor(MotionPredictor):
             state.masks,
         )
         advance = self._advance
+        # Per-step inputs unbound once: indexing ``seq[:, k]`` inside the loop would give every
+        # step its own backward node that scatters into a full-size zero gradient (quadratic in
+        # the horizon); one unbind has one backward (a stack).
+        none: list[Tensor | None] = [None] * horizon
+        us: Sequence[Tensor | None] = none if u_seq is None else u_seq.unbind(1)
+        dus: Sequence[Tensor | None] = none if du_seq is None else du_seq.unbind(1)
+        gs: Sequence[Tensor | None] = g.unbind(1) if g_seq else [g] * horizon  # type: ignore[union-attr]
         frames = []
         for k in range(horizon):
-            hidden, gates, x, v = advance(
-                w,
-                hidden,
-                gates,
-                x,
-                v,
-                masks,
-                None if u_seq is None else u_seq[:, k],
-                None if du_seq is None else du_seq[:, k],
-                g[:, k] if g_seq else g,  # type: ignore[index]
-            )
+            hidden, gates, x, v = advance(w, hidden, gates, x, v, masks, us[k], dus[k], gs[k])
             frames.append(x)
         out = torch.stack(frames, dim=1)
         return out if state.heading is None else from_heading_frame(out, state.heading)
+
+    def _fast_rollout(
+        self, history: Any, horizon: int, controls: Any, goal: Any
+    ) -> tuple[Tensor, HeadingFrame | None] | None:
+        """The inference kernel's rollout ``[B, horizon, 129]`` in the model frame and the frame,
+        or None when autograd (or training) needs the general path."""
+        if (
+            self.training
+            or not isinstance(history, Tensor)
+            or self._needs_autograd(history, controls, goal)
+        ):
+            return None
+        inputs, frame, velocity, heading = self._prepare(history)
+        batch = frame.shape[0]
+        controls = self._check_controls(controls, batch, horizon)
+        goal = self._check_goal(goal, batch, horizon)
+        g = None if goal is None else goal_to_frame(goal, heading)
+        return self._rollout_fast(inputs, frame, velocity, horizon, controls, g), heading
 
     def rollout(
         self,
@@ -576,7 +986,20 @@ class RecurrentPredictor(MotionPredictor):
         controls: Tensor | None = None,
         goal: Tensor | None = None,
     ) -> Tensor:
-        return pose6d_to_state(self.rollout_6d(history, horizon, controls, goal))
+        """See :meth:`MotionPredictor.rollout`. One history on the CPU without autograd: the
+        conversion back to MoGaze states runs in float64 NumPy (the float32 torch conversion
+        costs more than the whole recurrent decoder there); the result agrees with
+        ``pose6d_to_state(rollout_6d(...))`` to the float32 rounding of that conversion."""
+        horizon = self._check_horizon(horizon)
+        fast = self._fast_rollout(history, horizon, controls, goal)
+        if fast is None:
+            return pose6d_to_state(self.rollout_6d(history, horizon, controls, goal))
+        out, heading = fast
+        if out.shape[0] != 1 or out.device.type != "cpu":
+            return pose6d_to_state(out if heading is None else from_heading_frame(out, heading))
+        frame = (0.0, 0.0, 1.0, 0.0) if heading is None else tuple(float(t[0]) for t in heading)
+        states = _poses_to_states_numpy(out[0].numpy(), frame)
+        return torch.from_numpy(states).to(out.dtype)[None]
 
     def step(
         self,

@@ -1,0 +1,166 @@
+"""The predictors' inference kernel and stepper (hrc_envs.predict.recurrent): agreement with the
+autograd path, controls and goals on the kernel, buffer reuse, the environments' stepper."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import torch
+from test_predict_models import _goal, _history, _model, _placements_for
+
+from hrc_envs.errors import InvalidInputError
+from hrc_envs.predict.recurrent import rotation_6d_to_euler_numpy
+from hrc_envs.predict.representation import from_heading_frame, pose6d_to_state
+
+REL = 1e-6
+"""Tolerance of fast against autograd path, relative to the largest value: float32 rounding."""
+
+
+def _close(a: torch.Tensor, b: torch.Tensor, rel: float = REL) -> bool:
+    return bool((a - b).abs().max() <= rel * b.abs().max())
+
+
+@pytest.mark.parametrize(
+    ("arch", "layers"),
+    [("basic", 2), ("residual", 1), ("pvred", 1), ("pvred", 2), ("goal_pvred", 2)],
+)
+def test_kernel_with_controls_and_goal_matches_the_autograd_path_for_every_placement(
+    arch: str, layers: int
+) -> None:
+    history, goal = _history(3), _goal(3)
+    gen = torch.Generator().manual_seed(3)
+    for placement in _placements_for(arch):
+        model = _model(arch, hidden=13, layers=layers, controls=placement)
+        g = goal if model.takes_goal else None
+        u = 0.02 * torch.randn(3, 7, model.controls_dim, generator=gen)
+        with torch.inference_mode():
+            fast = model.rollout_6d(history, 7, u, g)
+        slow = model.rollout_6d(history, 7, u, g)
+        assert slow.requires_grad and not fast.requires_grad
+        assert _close(fast, slow.detach()), placement
+        # the controls really act on the kernel (not silently dropped)
+        with torch.inference_mode():
+            plain = model.rollout_6d(history, 7, None, g)
+        assert not _close(fast, plain, 1e-4), placement
+
+
+def test_kernel_follows_a_time_varying_goal_like_the_autograd_path() -> None:
+    model = _model("goal_pvred", hidden=13)
+    goals = 0.5 * torch.randn(2, 6, 6, generator=torch.Generator().manual_seed(4))
+    with torch.inference_mode():
+        fast = model.rollout(_history(2), 6, goal=goals)
+    assert _close(fast, model.rollout(_history(2), 6, goal=goals).detach())
+
+
+def test_frozen_weights_with_grad_enabled_take_the_kernel_and_tracked_controls_do_not() -> None:
+    model = _model("pvred", hidden=13).requires_grad_(False)
+    history = _history(2)
+    out = model.rollout(history, 5)  # nothing requires grad: the kernel, no graph
+    assert not out.requires_grad
+    u = torch.zeros(2, 5, model.controls_dim, requires_grad=True)
+    tracked = model.rollout(history, 5, u)
+    assert tracked.requires_grad  # the planner's path: differentiable in the controls
+    tracked.sum().backward()
+    assert u.grad is not None and torch.isfinite(u.grad).all()
+    assert _close(out, tracked.detach())
+
+
+def test_reused_kernel_buffers_give_the_same_rollout_and_see_weight_changes() -> None:
+    model = _model("pvred", hidden=13)
+    history = _history(2)
+    with torch.inference_mode():
+        first = model.rollout(history, 6)
+        other = model.rollout(_history(2, seed=5), 6)  # same buffers, other history
+        again = model.rollout(history, 6)
+    assert torch.equal(first, again)
+    assert not torch.equal(first, other)
+    with torch.no_grad():
+        model.fused_weight[-1].mul_(1.5)  # an in-place change (as an optimiser step)
+    with torch.inference_mode():
+        changed = model.rollout(history, 6)
+    assert not _close(changed, first, 1e-4)
+    assert _close(changed, model.rollout(history, 6).detach())
+
+
+def test_a_rollout_inside_an_open_stepper_does_not_disturb_it() -> None:
+    model = _model("goal_pvred", hidden=13)
+    history = _history(1)
+    goal = np.array([0.5, 1.2, 1.0, 0.9, 1.3, 0.9])
+    plain = model.inference_stepper(history)
+    mixed = model.inference_stepper(history)
+    g = torch.as_tensor(goal, dtype=torch.float32)[None]
+    for _ in range(4):
+        a = plain.step(goal).copy()
+        with torch.inference_mode():
+            model.rollout(_history(1, seed=7), 3, goal=g)
+        assert np.array_equal(mixed.step(goal), a)
+
+
+@pytest.mark.parametrize("arch", ["pvred", "goal_pvred", "residual"])
+def test_stepper_follows_encode_and_step(arch: str) -> None:
+    """Frames (the network's own float32 state) within 1e-6 of the autograd path over 30
+    steps; states compared with the same frames converted in float64 (the stepper converts in
+    float64), which isolates the network from the float32 rounding of the torch conversion."""
+    model = _model(arch, hidden=16, layers=2)
+    history = _history(1)
+    rng = np.random.default_rng(0)
+    stepper = model.inference_stepper(history)
+    state = model.encode(history)
+    for _ in range(30):
+        goal = rng.uniform(-1, 1, 6) if model.takes_goal else None
+        g = None if goal is None else torch.as_tensor(goal, dtype=torch.float32)[None]
+        out = stepper.step(goal)
+        with torch.no_grad():
+            _, state = model.step(state, None, g)
+        frame = torch.from_numpy(stepper._x[stepper._kernel.k].copy())[None]
+        assert _close(frame, state.frame)
+        world = frame.double()
+        if state.heading is not None:
+            world = from_heading_frame(
+                world, type(state.heading)(*(t.double() for t in state.heading))
+            )
+        expected = pose6d_to_state(world)[0].numpy()
+        assert np.allclose(out, expected, rtol=0, atol=1e-9)
+
+
+def test_numpy_6d_to_euler_equals_the_torch_conversion_in_float64() -> None:
+    gen = torch.Generator().manual_seed(0)
+    d6 = torch.randn(24, 126, generator=gen, dtype=torch.float64)  # far from orthonormal
+    expected = pose6d_to_state(torch.cat((torch.zeros(24, 3, dtype=torch.float64), d6), -1))
+    got = rotation_6d_to_euler_numpy(d6.reshape(-1, 6).numpy())
+    assert np.allclose(got, expected[:, 3:].reshape(-1, 3).numpy(), rtol=0, atol=1e-12)
+    assert np.abs(got).max() <= math.pi
+
+
+def test_stepper_rejects_bad_input_with_clear_errors() -> None:
+    model = _model("goal_pvred", hidden=13)
+    with pytest.raises(InvalidInputError, match=r"one history \[1, k, 66\]"):
+        model.inference_stepper(_history(2))
+    stepper = model.inference_stepper(_history(1))
+    with pytest.raises(InvalidInputError, match="needs a goal"):
+        stepper.step(None)
+    with pytest.raises(InvalidInputError, match=r"finite \[6\]"):
+        stepper.step(np.array([0.0, 1, 2, 3, 4, np.nan]))
+    with pytest.raises(InvalidInputError, match=r"finite \[6\]"):
+        stepper.step(np.zeros(5))
+    with pytest.raises(InvalidInputError, match="takes no goal"):
+        _model("pvred", hidden=13).inference_stepper(_history(1)).step(np.zeros(6))
+    with pytest.raises(InvalidInputError, match="eval mode"):
+        _model("pvred", hidden=13).train().inference_stepper(_history(1))
+
+
+@pytest.mark.parametrize("dtype", [torch.float32, torch.float64])
+def test_single_history_rollout_is_its_frames_converted_in_float64(dtype: torch.dtype) -> None:
+    """One history on the CPU: the kernel's frames converted by the NumPy float64 path; equal
+    to torch's float64 conversion of the same frames up to the final cast to ``dtype``."""
+    model = _model("pvred", hidden=16).to(dtype)
+    history = _history(1, dtype=dtype)
+    with torch.inference_mode():
+        out = model.rollout(history, 9)
+        frames = model.rollout_6d(history, 9)
+    expected = pose6d_to_state(frames.double())
+    assert out.dtype == dtype and out.shape == (1, 9, 66)
+    eps = torch.finfo(dtype).eps
+    assert (out.double() - expected).abs().max() <= 2 * eps * expected.abs().max()
