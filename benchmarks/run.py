@@ -6,9 +6,10 @@
     python benchmarks/run.py --quick    # a short version (fewer steps, sizes 1/4/16)
 
 1. Env steps per second, single ``HRC-Handover-v0`` (default ``goal`` human, random actions)
-   against gymnasium's ``Humanoid-v5`` with random actions, in this process, measured alternately
-   (A, B, A, B, best of each); target: ours >= 0.5 x Humanoid-v5. When ``benchmarks/envs.py``
-   (another script of this folder) has a ``run()``, its result is included as well.
+   against gymnasium's ``Humanoid-v5`` with random actions, in this process, in interleaved
+   blocks (fastest block of each); target: ours >= 0.5 x Humanoid-v5. This is
+   ``benchmarks/envs.py``'s ``run()`` (the environments' own benchmark) when that script exists,
+   else a small loop here with the same method.
 2. The native vector env (:class:`hrc_envs.envs.vector.HRCVectorEnv`, one batched predictor call
    per step) at 1, 4, 16, 64 sub-envs: env steps per second (sub-envs x vector steps / s) and the
    ratio to one single env; target: 16 sub-envs >= 5 x one env. The share of each vector step
@@ -19,8 +20,10 @@
 4. Predictor and planner figures: ``benchmarks/predictor.py --out`` and ``benchmarks/planner.py``
    are run as subprocesses and their results included.
 
-The machine (CPU, cores, versions) and the load average at start and end go into the JSON: the
-machine may be shared, so only ratios measured in the same run are comparable across runs.
+Times are this thread's CPU time by default (``--clock wall`` for elapsed time): everything
+measured runs on one thread (torch set to 1), and on a shared machine CPU time is not inflated by
+other processes. The machine (CPU, cores, versions) and the load average at start and end go into
+the JSON; only ratios measured in the same run are comparable across runs.
 """
 
 from __future__ import annotations
@@ -84,19 +87,60 @@ def rss_mb() -> float:
     return float("nan")
 
 
+CLOCK = time.thread_time
+"""This thread's CPU time: other processes on a shared machine do not inflate it (MuJoCo and the
+one-thread predictor run on this thread). ``--clock wall`` switches to elapsed time."""
+
+
 def _steps_per_s(env: Any, steps: int, rng: np.random.Generator) -> float:
     space = env.action_space
     actions = rng.uniform(space.low, space.high, (steps, *space.shape)).astype(space.dtype)
-    start = time.perf_counter()
+    start = CLOCK()
     for a in actions:
         _, _, terminated, truncated, _ = env.step(a)
         if terminated or truncated:
             env.reset()
-    return steps / (time.perf_counter() - start)
+    return steps / (CLOCK() - start)
+
+
+def _envs_module() -> Any | None:
+    """``benchmarks/envs.py`` (the single-env benchmark of the environments issue), if present."""
+    path = ROOT / "benchmarks" / "envs.py"
+    if not path.is_file():
+        return None
+    spec = importlib.util.spec_from_file_location("benchmarks_envs", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module if hasattr(module, "run") else None
 
 
 def single_env(steps: int, rounds: int) -> dict[str, Any]:
-    """Our single env against Humanoid-v5, alternately, best round of each."""
+    """Our single env against Humanoid-v5, interleaved, fastest block of each.
+
+    Uses ``benchmarks/envs.py``'s ``run()`` when it exists (same method: interleaved blocks,
+    fastest block, thread CPU time), else the small loop here.
+    """
+    module = _envs_module()
+    if module is not None:
+        wanted = inspect.signature(module.run).parameters
+        kwargs: dict[str, Any] = {"steps": steps, "repeats": rounds}
+        if "clock" in wanted:
+            kwargs["clock"] = "wall" if CLOCK is time.perf_counter else "cpu"
+        payload = module.run((ENV_ID,), **kwargs)
+        ours = payload["results"][ENV_ID]
+        reference_id = payload["settings"]["reference"]
+        ref = payload["results"][reference_id]
+        return {
+            "env_id": ENV_ID,
+            "steps_per_s": ours["steps_per_s"],
+            "reference_id": reference_id,
+            "reference_steps_per_s": ref["steps_per_s"],
+            "ratio": ours["ratio"],
+            "ratio_median": ours.get("ratio_median"),
+            "target_ratio": SINGLE_TARGET,
+            "source": "benchmarks/envs.py run()",
+        }
     import gymnasium
 
     import hrc_envs  # noqa: F401
@@ -123,6 +167,7 @@ def single_env(steps: int, rounds: int) -> dict[str, Any]:
         "ratio": best_a / best_b,
         "target_ratio": SINGLE_TARGET,
         "rounds": {"ours": a, "reference": b},
+        "source": "benchmarks/run.py",
     }
 
 
@@ -142,15 +187,15 @@ def vector_scaling(sizes: list[int], steps: int, single_rate: float) -> list[dic
         inner = vec._step_humans
 
         def timed(stepping: list[int], inner: Any = inner, acc: list = predictor_time) -> None:
-            started = time.perf_counter()
+            started = CLOCK()
             inner(stepping)
-            acc[0] += time.perf_counter() - started
+            acc[0] += CLOCK() - started
 
         vec._step_humans = timed  # type: ignore[method-assign]
-        start = time.perf_counter()
+        start = CLOCK()
         for t in range(steps):
             vec.step_list(actions[45 + t])
-        wall = time.perf_counter() - start
+        wall = CLOCK() - start
         rate = n * steps / wall
         rows.append(
             {
@@ -195,26 +240,6 @@ def memory_per_sub_env(n: int, steps: int) -> dict[str, Any]:
     }
 
 
-def envs_script(quick: bool) -> dict[str, Any] | None:
-    """``benchmarks/envs.py``'s ``run()`` when that script exists (another part of the suite)."""
-    path = ROOT / "benchmarks" / "envs.py"
-    if not path.is_file():
-        return None
-    spec = importlib.util.spec_from_file_location("benchmarks_envs", path)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    run = getattr(module, "run", None)
-    if run is None:
-        return None
-    kwargs = {"quick": quick} if "quick" in inspect.signature(run).parameters else {}
-    try:
-        result = run(**kwargs)
-    except Exception as exc:  # report, do not lose the rest of the suite
-        return {"error": f"{type(exc).__name__}: {exc}"}
-    return result if isinstance(result, dict) else {"result": result}
-
-
 def sub_benchmark(script: str, args: list[str], out: Path | None) -> dict[str, Any]:
     """Run ``benchmarks/<script>`` and read its JSON (``--out``) or keep its printed lines."""
     command = [sys.executable, str(ROOT / "benchmarks" / script), *args]
@@ -222,10 +247,11 @@ def sub_benchmark(script: str, args: list[str], out: Path | None) -> dict[str, A
         command += ["--out", str(out)]
     started = time.perf_counter()
     proc = subprocess.run(command, capture_output=True, text=True, cwd=ROOT)
+    shown = [*command[2:]]
+    if out is not None:
+        shown[-1] = f"<scratch>/{out.name}"
     entry: dict[str, Any] = {
-        "command": " ".join(["python", f"benchmarks/{script}", *command[2:]]).replace(
-            str(ROOT) + "/", ""
-        ),
+        "command": " ".join(["python", f"benchmarks/{script}", *shown]),
         "returncode": proc.returncode,
         "wall_s": round(time.perf_counter() - started, 1),
     }
@@ -239,6 +265,52 @@ def sub_benchmark(script: str, args: list[str], out: Path | None) -> dict[str, A
 def _has_option(script: str, option: str) -> bool:
     text = (ROOT / "benchmarks" / script).read_text()
     return f'"{option}"' in text
+
+
+def _sub_lines(result: dict[str, Any]) -> list[str]:
+    """A few headline figures of the predictor and planner benchmarks (all of them in the JSON)."""
+    lines = []
+    for name in ("predictor", "planner"):
+        entry = result.get(name)
+        if entry is None:
+            continue
+        lines.append(f"{name}: `{entry.get('command')}` (exit status {entry.get('returncode')})")
+        got = entry.get("results")
+        if not got:
+            continue
+        try:
+            if name == "predictor":
+                for row in got["results"]:
+                    size = f"{row['hidden']}x{row['layers']}"
+                    lines.append(
+                        f"{'  predictor ' + size + ': 40-step rollout, batch 1 (ms)':58s} "
+                        f"{row['ms']['rollout_1']:12.2f} {row['latency_ratio']:8.2f} "
+                        f"{'<= ' + str(got['targets']['latency_ratio_max']):>8s}"
+                    )
+                    lines.append(
+                        f"{'  predictor ' + size + ': rollout, batch 100 (ms; ratio: throughput)':58s} "
+                        f"{row['ms']['rollout_100']:12.2f} {row['throughput_ratio']:8.2f} "
+                        f"{'>= ' + str(got['targets']['throughput_ratio_min']):>8s}"
+                    )
+            else:
+                it = got["iteration"][0]
+                lines.append(
+                    f"{'  planner: constraints + Jacobians of one iteration (ms)':58s} "
+                    f"{it['ms']:12.1f} {it['ratio']:8.2f} "
+                    f"{'<= ' + str(got['targets']['iteration_over_forward_backward']):>8s}"
+                )
+                for key, target in (
+                    ("cold", "cold_median_iterations"),
+                    ("warm_human_planned", "warm_median_iterations"),
+                ):
+                    lines.append(
+                        f"{'  planner: ' + key + ' solve, median iterations / ms':58s} "
+                        f"{got[key]['median_iterations']:12.0f} {got[key]['median_ms']:8.0f} "
+                        f"{'<= ' + str(got['targets'][target]):>8s}"
+                    )
+        except (KeyError, IndexError, TypeError) as exc:  # another layout of their JSON
+            lines.append(f"  (figures not summarised here: {exc!r}; see the JSON)")
+    return lines
 
 
 def table(result: dict[str, Any]) -> str:
@@ -269,12 +341,7 @@ def table(result: dict[str, Any]) -> str:
         f"{'memory per sub-env (Python peak, tracemalloc), MB':58s} "
         f"{m['python_peak_mb_per_sub_env']:12.2f}"
     )
-    for name in ("predictor", "planner"):
-        entry = result.get(name, {})
-        lines.append(
-            f"{name + ' benchmark (' + entry.get('command', '-') + ')':58s} "
-            f"{'rc ' + str(entry.get('returncode')):>12s}"
-        )
+    lines.extend(_sub_lines(result))
     load = result["machine"]["load_average_at_start"], result["load_average_at_end"]
     lines.append(f"load average at start / end: {load[0]} / {load[1]}")
     return "\n".join(lines)
@@ -285,18 +352,25 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     p.add_argument("--quick", action="store_true", help="a short version")
     p.add_argument("--out", type=Path, default=RESULTS / "run.json")
     p.add_argument("--skip-sub", action="store_true", help="skip the predictor/planner scripts")
+    p.add_argument("--clock", choices=("cpu", "wall"), default="cpu", help="timer (default cpu)")
+    p.add_argument("--table", type=Path, default=None, help="print the table of a run.json, exit")
     args = p.parse_args(argv)
+    if args.table is not None:
+        result = json.loads(args.table.read_text())
+        print(table(result))
+        return result
+    global CLOCK
+    CLOCK = time.thread_time if args.clock == "cpu" else time.perf_counter
     import torch
 
     torch.set_num_threads(1)
     result: dict[str, Any] = {
         "command": "python benchmarks/run.py" + (" --quick" if args.quick else ""),
-        "machine": machine(),
+        "machine": {**machine(), "clock": args.clock},
     }
     steps = 150 if args.quick else 400
     single = single_env(steps, 2 if args.quick else 3)
     result["single_env"] = single
-    result["envs_script"] = envs_script(args.quick)
     sizes = [1, 4, 16] if args.quick else [1, 4, 16, 64]
     result["vector"] = vector_scaling(sizes, 20 if args.quick else 40, single["steps_per_s"])
     result["memory"] = memory_per_sub_env(16, 10 if args.quick else 45)

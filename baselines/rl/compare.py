@@ -87,14 +87,17 @@ def main(argv: list[str] | None = None) -> None:
     summaries: list[dict[str, Any]] = []
     episodes: dict[str, Any] = {}
     commands: list[str] = []
+    skipped: list[str] = []
     for name in [c for c in args.controllers.split(",") if c]:
         if name in ("ppo", "sac") and not (POLICY_DIR / f"{name}_{task}.zip").is_file():
-            print(f"skipping {name}: no shipped {name}_{task} policy")
+            skipped.append(f"{name}: no shipped {name}_{task} policy")
+            print(f"skipping {skipped[-1]}")
             continue
         try:
             results = evaluate(args.env, name, args.episodes, workers=args.workers)
         except UnknownNameError as exc:
-            print(f"skipping {name}: {exc}")
+            skipped.append(f"{name}: {exc}")
+            print(f"skipping {skipped[-1]}")
             continue
         summaries.append(summarize(results))
         episodes[name] = results_to_json(results)
@@ -112,7 +115,7 @@ def main(argv: list[str] | None = None) -> None:
             summaries.append(summarize(_relabel(results, "trajopt")))
             commands.append(f"(trajopt rows read from {trajopt.relative_to(ROOT)})")
     else:
-        commands.append(f"(no {trajopt.relative_to(ROOT)} yet: no trajopt row)")
+        skipped.append(f"trajopt: no {trajopt.relative_to(ROOT)} yet")
     table = format_table(summaries)
     print(table)
     args.out.mkdir(parents=True, exist_ok=True)
@@ -130,6 +133,7 @@ def main(argv: list[str] | None = None) -> None:
             "",
             table,
             "",
+            *([f"Rows left out: {'; '.join(skipped)}.", ""] if skipped else []),
         ]
     )
     md = args.out / "comparison.md"
@@ -139,7 +143,7 @@ def main(argv: list[str] | None = None) -> None:
     if marker in text:  # replace this task's section
         start = text.index(marker)
         end = text.find("\n## ", start + 1)
-        text = text[:start] + section + ("" if end < 0 else text[end + 1 :])
+        text = text[:start] + section + ("" if end < 0 else "\n" + text[end + 1 :])
     else:
         text = text.rstrip("\n") + "\n\n" + section
     md.write_text(text)
