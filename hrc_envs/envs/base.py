@@ -60,7 +60,10 @@ ACTION_DIM = 8
 """Forward speed, yaw rate, five right-arm joint velocities, hand."""
 ACTION_TOLERANCE = 1e-6
 """Actions within this of [-1, 1] are clipped; further out is an error."""
-_MAX_WORLDS = 8
+_MAX_WORLDS = 24
+"""Worlds (one per chair layout x participant) an env keeps. The default training list has 18
+combinations; a world is about 3.8 MiB resident (measured), so 24 keeps every reset of that list
+from rebuilding a world (which cost ~15 % of a vector env's step time with 8) for ~70 MiB per env."""
 
 
 @functools.lru_cache(maxsize=1)

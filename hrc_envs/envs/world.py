@@ -103,7 +103,7 @@ def _offsets_key(offsets: np.ndarray | None) -> tuple[float, ...]:
     return tuple(np.round(np.asarray(arr, dtype=float).ravel(), 6).tolist())
 
 
-@functools.lru_cache(maxsize=16)
+@functools.lru_cache(maxsize=32)
 def _compiled(layout: str, key: tuple[float, ...]) -> Scene:
     return compose_scene(layout, human_offsets=np.array(key).reshape(21, 3))
 
