@@ -972,12 +972,72 @@ class RecurrentPredictor(MotionPredictor):
             or self._needs_autograd(history, controls, goal)
         ):
             return None
-        inputs, frame, velocity, heading = self._prepare(history)
+        history = self._check_history(history)
+        if history.shape[0] == 1 and history.device.type == "cpu":
+            inputs, frame, velocity, heading = self._prepare_numpy(history)
+        else:
+            inputs, frame, velocity, heading = self._prepare(history)
         batch = frame.shape[0]
         controls = self._check_controls(controls, batch, horizon)
         goal = self._check_goal(goal, batch, horizon)
         g = None if goal is None else goal_to_frame(goal, heading)
         return self._rollout_fast(inputs, frame, velocity, horizon, controls, g), heading
+
+    def _prepare_numpy(
+        self, history: Tensor
+    ) -> tuple[Tensor, Tensor, Tensor | None, HeadingFrame | None]:
+        """:meth:`_prepare` of one checked CPU history ``[1, k, 66]`` in float64 NumPy, cast to
+        the history's dtype at the end (about half the time of the torch version here; equal to
+        it to that dtype's rounding)."""
+        dtype, pose_dim = history.dtype, POSE6D_DIM
+        h = history[0].numpy().astype(np.float64)
+        k = h.shape[0]
+        s, c = np.sin(h[:, 3:]).reshape(k, -1, 3), np.cos(h[:, 3:]).reshape(k, -1, 3)
+        sa, sb, sc = s[..., 0], s[..., 1], s[..., 2]
+        ca, cb, cc = c[..., 0], c[..., 1], c[..., 2]
+        sab, cab = sa * sb, ca * sb
+        pose = np.empty((k, pose_dim))
+        pose[:, :3] = h[:, :3]
+        # euler_xyz_to_rotation_6d: the first two columns of Rx(a) Ry(b) Rz(c)
+        r6 = np.stack(
+            (cb * cc, ca * sc + sab * cc, sa * sc - cab * cc, -cb * sc, ca * cc - sab * sc,
+             sa * cc + cab * sc),
+            axis=-1,
+        )  # fmt: skip
+        pose[:, 3:] = r6.reshape(k, -1)
+        heading = None
+        if self.heading_relative:  # heading_frame of the last frame, then to_heading_frame
+            ax, ay = float(pose[-1, 3]), float(pose[-1, 4])
+            norm = math.sqrt(ax * ax + ay * ay)
+            cos, sin = (ax / norm, ay / norm) if norm > 1e-9 else (1.0, 0.0)
+            x, y = pose[:, 0:9:3].copy(), pose[:, 1:9:3].copy()
+            x[:, 0] -= pose[-1, 0]
+            y[:, 0] -= pose[-1, 1]
+            pose[:, 0:9:3] = cos * x + sin * y
+            pose[:, 1:9:3] = cos * y - sin * x
+            heading = HeadingFrame(
+                history[:, -1, 0].clone(),
+                history[:, -1, 1].clone(),
+                torch.tensor([cos], dtype=dtype),
+                torch.tensor([sin], dtype=dtype),
+            )
+        goal = GOAL_DIM if self.config.goal else 0
+        velocity: Tensor | None = None
+        if self.velocity_input:
+            vel = pose[1:] - pose[:-1]
+            inputs = np.zeros((1, k - 2, 2 * pose_dim - 2 + goal))
+            inputs[0, :, : pose_dim - 2] = pose[1:-1, 2:]
+            inputs[0, :, pose_dim - 2 : 2 * pose_dim - 2] = vel[:-1]
+            velocity = torch.from_numpy(vel[-1:]).to(dtype)
+        else:
+            inputs = np.zeros((1, k - 1, pose_dim + goal))
+            inputs[0, :, :pose_dim] = pose[:-1]
+        return (
+            torch.from_numpy(inputs).to(dtype),
+            torch.from_numpy(pose[-1:]).to(dtype),
+            velocity,
+            heading,
+        )
 
     def rollout(
         self,
