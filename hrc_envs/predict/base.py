@@ -9,7 +9,8 @@ and, for step-by-step use in an environment::
     state = model.encode(history)                     # opaque per-batch state
     frame, state = model.step(state, controls_t, goal)  # frame: [B, 66], the next predicted frame
 
-``rollout`` equals ``encode`` followed by ``horizon`` calls of ``step``, bit for bit.
+``rollout`` equals ``encode`` followed by ``horizon`` calls of ``step``: bit for bit on the autograd
+path; the no-grad inference kernel of the recurrent models agrees to float32 rounding.
 """
 
 from __future__ import annotations
