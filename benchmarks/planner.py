@@ -11,23 +11,33 @@ Prints, next to the thesis's figures (section 5.6.3, an i7 laptop):
    per constraint, one backward pass per row) with the speed-up;
 4. cold solves (median ipopt iterations, target <= 100) and warm re-solves after one 50 ms step
    (target <= 15) on a handful of handover problems, in ms and ms per iteration (thesis: about 2 s
-   per 100 iterations).
+   per 100 iterations). The step is taken two ways: the human moves as *planned* (its next state
+   is the plan's first; the re-solve sees the world the plan expected) and as *recorded* (the
+   episode's next frame: the prediction error of one step enters, as in a real MPC loop).
 
 Ratios are measured in the same run (each against a forward+backward timed right before it), so
 they hold across machines; absolute times depend on the machine and its load (printed). Times are
 the fastest of ``--repeats`` calls; solve times are single runs. Run: ``python benchmarks/planner.py``
 (``--help`` for options). Uses the shipped PVRED weights when they load, else an untrained PVRED of
 the default size (said in the output): timings do not depend on the weights, iteration counts do.
+Writes everything it prints, with the machine and the thesis's figures, to ``--out`` (default
+``benchmarks/results/planner.json``).
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import json
 import os
+import platform
+import shlex
 import statistics
+import sys
 import time
 from collections.abc import Callable
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 import torch
@@ -118,20 +128,75 @@ def _values_jacobian(ev, x: np.ndarray) -> None:  # type: ignore[no-untyped-def]
     ev.nonlinear_jacobian(x)
 
 
+def _step(ep, cold, human_as: str):  # type: ignore[no-untyped-def]
+    """The episode one 50 ms step later: the robot moved as planned, the human as planned (its
+    next state is the plan's first) or as recorded (the episode's next frame)."""
+    nxt_human = cold.human[:1] if human_as == "planned" else ep.future[:1]
+    return dataclasses.replace(
+        ep,
+        history=np.concatenate([ep.history[1:], nxt_human]),
+        future=np.concatenate([ep.future[1:], ep.future[-1:]]),
+        robot_start=cold.robot[0],
+    )
+
+
+def _machine(threads: int) -> dict[str, Any]:
+    cpu = platform.processor() or ""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return {
+        "cpu": cpu,
+        "cores": os.cpu_count(),
+        "torch_threads": threads,
+        "torch": torch.__version__,
+        "python": platform.python_version(),
+        "load_average_at_start": list(os.getloadavg()),
+    }
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--predictor", default="auto", help="auto, pvred, untrained-pvred, PATH")
     parser.add_argument("--episodes", default="auto", choices=("auto", "dataset", "toy"))
     parser.add_argument("--problems", type=int, default=5, help="handover problems to solve")
-    parser.add_argument("--repeats", type=int, default=15, help="timing repeats (median)")
+    parser.add_argument("--repeats", type=int, default=15, help="timing repeats (fastest kept)")
     parser.add_argument("--threads", type=int, default=1, help="torch threads")
     parser.add_argument("--max-iter", type=int, default=300)
+    parser.add_argument(
+        "--time-limit", type=float, default=600.0,
+        help="wall-time limit per solve (s): large, so that the iteration counts do not depend "
+        "on the machine's load",
+    )  # fmt: skip
+    parser.add_argument(
+        "--out", type=Path, default=Path(__file__).parent / "results" / "planner.json",
+        help="JSON file for the results",
+    )  # fmt: skip
     args = parser.parse_args()
 
     torch.set_num_threads(args.threads)
+    out: dict[str, Any] = {
+        "command": "python benchmarks/planner.py " + " ".join(shlex.quote(a) for a in sys.argv[1:]),
+        "machine": _machine(args.threads),
+        "thesis": {
+            "value_gradient_ms": {k: list(v) for k, v in THESIS_MS.items()},
+            "ms_per_iteration": THESIS_MS_PER_ITERATION,
+            "source": "Kratzer 2022, section 5.6.3 (an i7 laptop)",
+        },
+        "targets": {
+            "iteration_over_forward_backward": 3.0,
+            "cold_median_iterations": 100,
+            "warm_median_iterations": 15,
+        },
+    }
     model, what = _predictor(args.predictor)
     pred = planning_predictor(model)
     episodes, source = _episodes(args.problems, args.episodes)
+    out.update(predictor=what, episodes=source)
     print(f"predictor: {what}")
     print(
         f"episodes: {source}; torch {torch.__version__}, {args.threads} thread(s), "
@@ -156,6 +221,10 @@ def main() -> None:
 
     t_fwd = _best_ms(forward, args.repeats)
     t_fb = _best_ms(forward_backward, args.repeats)
+    out["rollout_ms"] = {
+        "horizon": hm.horizon, "controls": hm.controls_dim,
+        "forward": t_fwd, "forward_backward": t_fb,
+    }  # fmt: skip
     print(
         f"\npredictor rollout (T={hm.horizon}, C_H={hm.controls_dim}): forward {t_fwd:.2f} ms, "
         f"forward+backward {t_fb:.2f} ms"
@@ -177,6 +246,7 @@ def main() -> None:
         f"  {'constraint':28s} {'rows':>4s} {'value ms':>9s} {'Jacobian ms':>12s} "
         f"{'thesis value + gradient ms':>27s}"
     )
+    out["per_constraint_ms"] = []
     for label, c in single.items():
         problem = task.problem([c])
         ev = problem.evaluator
@@ -186,10 +256,16 @@ def main() -> None:
         t_j -= t_v
         ref = THESIS_MS.get(label)
         ref_s = f"{ref[0]:.2f} + {ref[1]:.2f}" if ref else "-"
-        print(f"  {label:28s} {c.rows(problem.horizon):4d} {t_v:9.2f} {t_j:12.2f} {ref_s:>27s}")
+        rows = c.rows(problem.horizon)
+        out["per_constraint_ms"].append(
+            {"constraint": label, "rows": rows, "value": t_v, "jacobian": t_j,
+             "thesis_value_gradient": list(ref) if ref else None}
+        )  # fmt: skip
+        print(f"  {label:28s} {rows:4d} {t_v:9.2f} {t_j:12.2f} {ref_s:>27s}")
 
     # 3. all constraints of one iteration
     print("\nall constraints of one iteration (handover problem: scene x2, handover, arm limits):")
+    out["iteration"] = []
     for label, agg in (("default (smooth max per 0.5 s)", None), ("per step", per_step)):
         cfg = TaskConfig() if agg is None else TaskConfig(aggregation=agg)
         t = handover_task(episode, pred, cfg)
@@ -203,52 +279,85 @@ def main() -> None:
             max(3, args.repeats // 5),
         )
         nl = ev.nonlinear_rows.size
+        out["iteration"].append(
+            {"aggregation": label, "rows": problem.m, "nonlinear_rows": nl, "ms": t_ours,
+             "forward_backward_ms": t_fb_now, "ratio": t_ours / t_fb_now,
+             "thesis_way_ms": t_thesis, "speed_up": t_thesis / t_ours}
+        )  # fmt: skip
         print(
             f"  {label}: {problem.m} rows ({nl} nonlinear), values + Jacobian {t_ours:.1f} ms = "
-            f"{t_ours / t_fb_now:.2f} x forward+backward ({t_fb_now:.1f} ms; target <= 3); thesis's way (a rollout per "
-            f"constraint, a backward per row) {t_thesis:.1f} ms: speed-up {t_thesis / t_ours:.1f} x"
+            f"{t_ours / t_fb_now:.2f} x forward+backward ({t_fb_now:.1f} ms; target <= 3); "
+            f"thesis's way (a rollout per constraint, a backward per row) {t_thesis:.1f} ms: "
+            f"speed-up {t_thesis / t_ours:.1f} x"
         )
 
     # 4. cold and warm solves
-    options = SolverOptions(max_iter=args.max_iter, max_wall_time=120.0)
-    cold_it, cold_ms, warm_it, warm_ms, ok_cold, ok_warm = [], [], [], [], 0, 0
+    options = SolverOptions(max_iter=args.max_iter, max_wall_time=args.time_limit)
+    cold_it, cold_ms, ok_cold = [], [], 0
+    warm: dict[str, dict[str, list[float]]] = {
+        k: {"iterations": [], "ms": [], "met": []} for k in ("planned", "recorded")
+    }
+    out["solves"] = []
     print(f"\nsolves ({len(episodes)} handover problems, both agents, 'ours' weights):")
     for ep in episodes:
         t = handover_task(ep, pred)
         problem = t.problem(t.select("human", "robot", "joint"))
         cold = solve(problem, options)
-        nxt = dataclasses.replace(
-            ep,
-            history=np.concatenate([ep.history[1:], ep.future[:1]]),
-            future=np.concatenate([ep.future[1:], ep.future[-1:]]),
-            robot_start=cold.robot[0],
-        )  # one 50 ms step later: the human moved as recorded, the robot as planned
-        t2 = handover_task(nxt, pred)
-        p2 = t2.problem(
-            t2.select("human", "robot", "joint"), robot_previous_control=cold.controls_robot[0]
-        )
-        warm = solve(p2, options, warm=shift_warm_start(p2, cold, 1))
         cold_it.append(cold.iterations)
         cold_ms.append(1e3 * cold.solve_time_s)
-        warm_it.append(warm.iterations)
-        warm_ms.append(1e3 * warm.solve_time_s)
         ok_cold += cold.success
-        ok_warm += warm.success
-        print(
-            f"  episode {ep.index}: cold {cold.status} {cold.iterations} it {cold_ms[-1]:.0f} ms; "
-            f"warm {warm.status} {warm.iterations} it {warm_ms[-1]:.0f} ms"
-        )
+        record: dict[str, Any] = {
+            "episode": ep.index, "cold": {"status": cold.status, "iterations": cold.iterations,
+                                          "ms": cold_ms[-1], "met": cold.success},
+        }  # fmt: skip
+        line = f"  episode {ep.index}: cold {cold.status} {cold.iterations} it {cold_ms[-1]:.0f} ms"
+        for human_as, acc in warm.items():
+            t2 = handover_task(_step(ep, cold, human_as), pred)
+            p2 = t2.problem(
+                t2.select("human", "robot", "joint"),
+                robot_previous_control=cold.controls_robot[0],
+            )
+            start = shift_warm_start(p2, cold, 1)
+            shifted = p2.max_violation(start.x)
+            w = solve(p2, options, warm=start)
+            acc["iterations"].append(w.iterations)
+            acc["ms"].append(1e3 * w.solve_time_s)
+            acc["met"].append(w.success)
+            record[f"warm_human_{human_as}"] = {
+                "status": w.status, "iterations": w.iterations, "ms": 1e3 * w.solve_time_s,
+                "met": w.success, "shifted_start_violation": shifted,
+            }  # fmt: skip
+            line += (
+                f"; warm (human {human_as}, shifted start violates by {shifted:.3f}) {w.status} "
+                f"{w.iterations} it {1e3 * w.solve_time_s:.0f} ms"
+            )
+        out["solves"].append(record)
+        print(line, flush=True)
     per_it = sum(cold_ms) / max(1, sum(cold_it))
+    out["cold"] = {
+        "median_iterations": statistics.median(cold_it), "median_ms": statistics.median(cold_ms),
+        "ms_per_iteration": per_it, "met": ok_cold, "problems": len(episodes),
+    }  # fmt: skip
     print(
         f"  cold: median {statistics.median(cold_it):.0f} iterations (target <= 100), median "
         f"{statistics.median(cold_ms):.0f} ms, {per_it:.1f} ms per iteration (thesis about "
         f"{THESIS_MS_PER_ITERATION:.0f}), constraints met {ok_cold}/{len(episodes)}"
     )
-    print(
-        f"  warm after one 50 ms shift: median {statistics.median(warm_it):.0f} iterations "
-        f"(target <= 15), median {statistics.median(warm_ms):.0f} ms, constraints met "
-        f"{ok_warm}/{len(episodes)}"
-    )
+    for human_as, acc in warm.items():
+        med = statistics.median(acc["iterations"])
+        out[f"warm_human_{human_as}"] = {
+            "median_iterations": med, "median_ms": statistics.median(acc["ms"]),
+            "met": int(sum(acc["met"])), "problems": len(episodes),
+        }  # fmt: skip
+        print(
+            f"  warm after one 50 ms step, human as {human_as}: median {med:.0f} iterations "
+            f"(target <= 15), median {statistics.median(acc['ms']):.0f} ms, constraints met "
+            f"{int(sum(acc['met']))}/{len(episodes)}"
+        )
+    out["machine"]["load_average_at_end"] = list(os.getloadavg())
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps(out, indent=2) + "\n")
+    print(f"\nwrote {args.out}")
 
 
 if __name__ == "__main__":

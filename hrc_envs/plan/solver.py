@@ -86,8 +86,10 @@ class SolverOptions:
             (at 1e-2, or far above when multipliers grow) while the plan no longer changes, so
             the default ``acceptable_tol`` does not look at it: a feasible plan whose objective
             has stopped moving (by less than 1 % over three iterations, by default) is returned
-            instead of running into the iteration limit. On validation handovers this took the
-            median cold solve from about 150 iterations (most at the limit) to about 50.
+            instead of running into the iteration limit. With the 5 mm tolerance this took cold
+            ``ours`` handovers from a median of 146 iterations (the earlier defaults 1 mm and
+            1e-4, most solves at the 200 limit) to a median of 51 on 8 validation episodes
+            (all 8 meeting Table 5.2's criteria).
         hessian_memory: L-BFGS memory (``limited_memory_max_history``).
         mu_strategy: ipopt's barrier update (``"adaptive"`` or ``"monotone"``).
         warm_mu_init: initial barrier parameter for warm starts.
