@@ -206,7 +206,7 @@ def generate_dataset(
     names: dict[tuple[int, int], str] = {}
 
     def advance(minutes: float) -> None:
-        bar.update(minutes)
+        bar.update(max(0.0, min(minutes, bar.total - bar.n)))  # the total is rounded
         if on_progress is not None:
             on_progress(minutes)
 
