@@ -11,10 +11,12 @@
    ``benchmarks/envs.py``'s ``run()`` (the environments' own benchmark) when that script exists,
    else a small loop here with the same method.
 2. The native vector env (:class:`hrc_envs.envs.vector.HRCVectorEnv`, one batched predictor call
-   per step) at 1, 4, 16, 64 sub-envs: env steps per second (sub-envs x vector steps / s) and the
-   ratio to one single env; target: 16 sub-envs >= 5 x one env. The share of each vector step
-   spent in the batched predictor call is reported, which is what bounds the speed-up on one core:
-   everything else (MuJoCo physics, safety queries, observations) is per sub-env.
+   per step: :class:`~hrc_envs.predict.recurrent.BatchInferenceStepper` over all sub-envs) at 1,
+   4, 16, 64 sub-envs: env steps per second (sub-envs x vector steps / s) and the ratio to one
+   single env; target: 16 sub-envs >= 5 x one env. The share of each vector step spent in the
+   batched predictor call is reported, and the time per sub-env step outside it, which is what
+   bounds the speed-up on one core: everything else (MuJoCo physics, safety queries,
+   observations, infos) is per sub-env and costs what it costs in the single env.
 3. Peak memory per sub-env: resident-set growth of building, resetting and stepping the 16-env
    vector env, divided by 16, and the Python-allocation peak (tracemalloc) per sub-env.
 4. Predictor and planner figures: ``benchmarks/predictor.py --out`` and ``benchmarks/planner.py``
@@ -183,15 +185,22 @@ def vector_scaling(sizes: list[int], steps: int, single_rate: float) -> list[dic
         actions = rng.uniform(-1, 1, (steps + 45, n, 8))
         for t in range(45):  # through the first resets (every sub-env builds its worlds)
             vec.step_list(actions[t])
-        predictor_time = [0.0]
-        inner = vec._step_humans
+        predictor_time, reset_time = [0.0], [0.0]
+        inner, inner_reset = vec._step_humans, vec._reset_one
 
         def timed(stepping: list[int], inner: Any = inner, acc: list = predictor_time) -> None:
             started = CLOCK()
             inner(stepping)
             acc[0] += CLOCK() - started
 
+        def timed_reset(*args: Any, inner: Any = inner_reset, acc: list = reset_time) -> Any:
+            started = CLOCK()
+            out = inner(*args)
+            acc[0] += CLOCK() - started
+            return out
+
         vec._step_humans = timed  # type: ignore[method-assign]
+        vec._reset_one = timed_reset  # type: ignore[method-assign]
         start = CLOCK()
         for t in range(steps):
             vec.step_list(actions[45 + t])
@@ -204,6 +213,9 @@ def vector_scaling(sizes: list[int], steps: int, single_rate: float) -> list[dic
                 "vector_steps_per_s": steps / wall,
                 "ratio_to_single_env": rate / single_rate,
                 "predictor_share": predictor_time[0] / wall,
+                # sub-env resets (a sub-env's first episode in a layout x participant builds
+                # its MuJoCo world; the human's row is re-encoded at the next predictor call)
+                "reset_share": reset_time[0] / wall,
                 "ms_per_sub_env_step_outside_predictor": (wall - predictor_time[0])
                 / (n * steps)
                 * 1e3,
@@ -332,6 +344,10 @@ def table(result: dict[str, Any]) -> str:
             f"{'  share in the batched predictor call / ms per sub-env step else':58s} "
             f"{row['predictor_share']:12.0%} {row['ms_per_sub_env_step_outside_predictor']:8.2f}"
         )
+        if "reset_share" in row:
+            lines.append(
+                f"{'  share in sub-env resets (world builds)':58s} {row['reset_share']:12.0%}"
+            )
     m = result["memory"]
     lines.append(
         f"{'memory per sub-env (RSS growth, ' + str(m['num_envs']) + ' sub-envs), MB':58s} "
@@ -352,6 +368,13 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     p.add_argument("--quick", action="store_true", help="a short version")
     p.add_argument("--out", type=Path, default=RESULTS / "run.json")
     p.add_argument("--skip-sub", action="store_true", help="skip the predictor/planner scripts")
+    p.add_argument(
+        "--sizes",
+        type=int,
+        nargs="+",
+        default=None,
+        help="vector env sizes (default 1 4 16 64; --quick: 1 4 16)",
+    )
     p.add_argument("--clock", choices=("cpu", "wall"), default="cpu", help="timer (default cpu)")
     p.add_argument("--table", type=Path, default=None, help="print the table of a run.json, exit")
     args = p.parse_args(argv)
@@ -365,13 +388,15 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
 
     torch.set_num_threads(1)
     result: dict[str, Any] = {
-        "command": "python benchmarks/run.py" + (" --quick" if args.quick else ""),
+        "command": " ".join(["python", "benchmarks/run.py", *(argv or sys.argv[1:])]),
         "machine": {**machine(), "clock": args.clock},
     }
     steps = 150 if args.quick else 400
     single = single_env(steps, 2 if args.quick else 3)
     result["single_env"] = single
-    sizes = [1, 4, 16] if args.quick else [1, 4, 16, 64]
+    sizes = args.sizes or ([1, 4, 16] if args.quick else [1, 4, 16, 64])
+    if 16 not in sizes:
+        p.error("--sizes must include 16 (the target's size)")
     result["vector"] = vector_scaling(sizes, 20 if args.quick else 40, single["steps_per_s"])
     result["memory"] = memory_per_sub_env(16, 10 if args.quick else 45)
     if not args.skip_sub:

@@ -1,7 +1,8 @@
 """The native vector env (``gymnasium.make_vec``) against single envs with the same seeds.
 
-The batched predictor step is the same float32 GRU maths as N batch-1 steps, but a matrix product
-over 16 rows may sum in another order than over one row, so observations agree to float32
+The batched predictor step (hrc_envs.envs.humans.GoalHumanBatch on a BatchInferenceStepper) is the
+same float32 GRU maths as N batch-1 steps, but a matrix product over 16 rows may sum in another
+order than over one row, so observations agree to float32
 rounding (about 1e-4 after 40 steps here), not bit for bit; everything discrete (terminations,
 truncations, success, failure, object holder) must agree exactly.
 """
@@ -13,8 +14,11 @@ import numpy as np
 import pytest
 
 import hrc_envs  # noqa: F401
+from hrc_envs.envs.humans import GoalHuman, GoalHumanBatch, ReplayHuman
 from hrc_envs.envs.vector import HRCVectorEnv
-from hrc_envs.errors import InvalidInputError, UnknownNameError
+from hrc_envs.errors import HrcEnvsError, InvalidInputError, UnknownNameError
+from hrc_envs.predict import ZeroVelocity
+from hrc_envs.predict.recurrent import BatchInferenceStepper, InferenceStepper
 
 OBS_ATOL = 2e-3
 REWARD_ATOL = 1e-3
@@ -88,16 +92,97 @@ def test_humans_are_stepped_in_one_batched_predictor_call_per_step(monkeypatch):
     vec = HRCVectorEnv("HRC-Handover-v0", 4)
     vec.reset(seed=0)
     calls = []
-    original = vec.predictor.step
+    original = BatchInferenceStepper.step
 
-    def counting(state, controls=None, goal=None):
-        calls.append(goal.shape[0])
-        return original(state, controls, goal)
+    def counting(self, goals=None):
+        calls.append(np.shape(goals))
+        return original(self, goals)
 
-    monkeypatch.setattr(vec.predictor, "step", counting)
+    def forbidden(*args, **kwargs):
+        raise AssertionError("a per-env predictor call in the vector env")
+
+    monkeypatch.setattr(BatchInferenceStepper, "step", counting)
+    monkeypatch.setattr(InferenceStepper, "step", forbidden)
+    monkeypatch.setattr(vec.predictor, "step", forbidden)
     for _ in range(3):
         vec.step(np.zeros((4, 8), dtype=np.float32))
-    assert calls == [4, 4, 4]
+    assert calls == [(4, 6)] * 3
+
+
+def test_a_sub_env_reset_mid_episode_re_encodes_only_its_row():
+    """Sub-env 1 restarts (another seed) after 5 steps while 0 and 2 go on: all three still
+    step as single envs, so the reset row got its new history and the others kept theirs."""
+    n = 3
+    vec = HRCVectorEnv("HRC-Handover-v0", n)
+    singles = _singles(n)
+    rng = np.random.default_rng(3)
+    vec.reset(seed=20)
+    for i, env in enumerate(singles):
+        env.reset(seed=20 + i)
+    for t in range(12):
+        if t == 5:
+            mask = np.array([False, True, False])
+            obs, _ = vec.reset(seed=[None, 99, None], options={"reset_mask": mask})
+            o, _ = singles[1].reset(seed=99)
+            np.testing.assert_allclose(obs[1], o, atol=OBS_ATOL)
+        actions = rng.uniform(-1.0, 1.0, (n, 8)).astype(np.float32)
+        obs, rewards, terms, truncs, _ = vec.step_list(actions)
+        for i, env in enumerate(singles):
+            o, r, te, tr, _ = env.step(actions[i])
+            assert (bool(terms[i]), bool(truncs[i])) == (te, tr)
+            assert rewards[i] == pytest.approx(r, abs=REWARD_ATOL)
+            np.testing.assert_allclose(obs[i], o, atol=OBS_ATOL)
+
+
+@pytest.mark.parametrize(("fast", "size"), [(True, 3), (False, 3), (True, 1)])
+def test_goal_human_batch_rows_step_as_single_goal_humans(fast, size):
+    """GoalHumanBatch (batched inference stepper, general predictor step, a batch of one)
+    against one GoalHuman per row, with the last row reset to another episode half-way."""
+    env = gymnasium.make("HRC-Handover-v0").unwrapped
+    model, episodes = env.predictor, env.episodes
+    batched = [GoalHuman(model, fast=fast) for _ in range(size)]
+    alone = [GoalHuman(model, fast=fast) for _ in range(size)]
+    batch = GoalHumanBatch(batched)
+    assert batch.fast is fast and all(h.batch is batch for h in batched)
+    for i in range(size):
+        batched[i].reset(episodes[i], 40)
+        alone[i].reset(episodes[i], 40)
+    goals = np.random.default_rng(4).uniform(-1.0, 1.0, (10, size, 6)) + [1.0, 0.0, 1.0] * 2
+    for t, g in enumerate(goals):
+        if t == 4:
+            batched[-1].reset(episodes[5], 40)
+            alone[-1].reset(episodes[5], 40)
+        batch.step(g)
+        for i in range(size):
+            got, expected = batched[i].step(g[i]), alone[i].step(g[i])
+            np.testing.assert_allclose(got, expected, rtol=0, atol=1e-4)
+
+
+def test_goal_human_batch_refuses_misuse_with_clear_errors():
+    env = gymnasium.make("HRC-Handover-v0").unwrapped
+    model, episode = env.predictor, env.episodes[0]
+    humans = [GoalHuman(model) for _ in range(2)]
+    batch = GoalHumanBatch(humans)
+    humans[0].reset(episode, 40)
+    with pytest.raises(HrcEnvsError, match=r"row\(s\) \[1\] were never reset"):
+        batch.step(np.zeros((2, 6)))
+    humans[1].reset(episode, 40)
+    with pytest.raises(HrcEnvsError, match="call the batch's step"):
+        humans[0].step(np.zeros(6))
+    with pytest.raises(InvalidInputError, match=r"finite \[2, 6\]"):
+        batch.step(np.zeros((3, 6)))
+    batch.step(np.zeros((2, 6)), rows=[0])
+    with pytest.raises(HrcEnvsError, match="human_goal"):
+        humans[0].step(np.ones(6))
+    with pytest.raises(HrcEnvsError, match="call the batch's step"):
+        humans[1].step(np.zeros(6))  # row 1 was not among the stepping rows
+    assert humans[0].step(np.zeros(6)).shape == (66,)
+    with pytest.raises(InvalidInputError, match="one GoalHumanBatch"):
+        GoalHumanBatch(humans)
+    with pytest.raises(InvalidInputError, match="share one predictor"):
+        GoalHumanBatch([GoalHuman(model), GoalHuman(ZeroVelocity())])
+    with pytest.raises(InvalidInputError, match="GoalHuman"):
+        GoalHumanBatch([ReplayHuman()])
 
 
 def test_batched_info_has_masks_and_per_env_values():

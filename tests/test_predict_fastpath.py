@@ -164,3 +164,86 @@ def test_single_history_rollout_is_its_frames_converted_in_float64(dtype: torch.
     assert out.dtype == dtype and out.shape == (1, 9, 66)
     eps = torch.finfo(dtype).eps
     assert (out.double() - expected).abs().max() <= 2 * eps * expected.abs().max()
+
+
+def _expected_state(frame: torch.Tensor, heading) -> np.ndarray:
+    """A model-frame frame ``[1, 129]`` to the MoGaze state in float64 (as the steppers)."""
+    world = frame.double()
+    if heading is not None:
+        world = from_heading_frame(world, type(heading)(*(t.double() for t in heading)))
+    return pose6d_to_state(world)[0].numpy()
+
+
+@pytest.mark.parametrize(("arch", "layers"), [("goal_pvred", 2), ("pvred", 1), ("residual", 2)])
+def test_batch_stepper_follows_encode_and_step_per_row_also_after_a_row_reset(
+    arch: str, layers: int
+) -> None:
+    """Every row's frame within float32 rounding of that row's own encode + step, over 24
+    steps in which rows 1 and 3 are re-encoded from new histories (at steps 6 and 15); the
+    rows not reset keep going undisturbed."""
+    model = _model(arch, hidden=16, layers=layers)
+    batch = 4
+    histories = _history(batch)
+    stepper = model.batch_inference_stepper(histories)
+    states = [model.encode(histories[i : i + 1]) for i in range(batch)]
+    rng = np.random.default_rng(1)
+    resets = {6: [1], 15: [1, 3]}
+    for t in range(24):
+        if t in resets:
+            rows = resets[t]
+            fresh = _history(len(rows), seed=10 + t)
+            mask = np.isin(np.arange(batch), rows)
+            stepper.reset_rows(mask, fresh)
+            for j, i in enumerate(rows):
+                states[i] = model.encode(fresh[j : j + 1])
+        goals = rng.uniform(-1, 1, (batch, 6)) if model.takes_goal else None
+        out = stepper.step(goals)
+        assert out.shape == (batch, 66)
+        frames = stepper._x[stepper._kernel.k]
+        for i in range(batch):
+            g = None if goals is None else torch.as_tensor(goals[i : i + 1], dtype=torch.float32)
+            with torch.no_grad():
+                _, states[i] = model.step(states[i], None, g)
+            frame = torch.from_numpy(frames[i : i + 1].copy())
+            assert _close(frame, states[i].frame), (t, i)
+            expected = _expected_state(frame, states[i].heading)
+            assert np.allclose(out[i], expected, rtol=0, atol=1e-9), (t, i)
+
+
+def test_batch_stepper_rows_equal_single_steppers() -> None:
+    """The batched and the batch-1 stepper agree row by row (float32 rounding of the states)."""
+    model = _model("goal_pvred", hidden=16, layers=1)
+    histories = _history(3, seed=4)
+    batched = model.batch_inference_stepper(histories)
+    singles = [model.inference_stepper(histories[i : i + 1]) for i in range(3)]
+    goals = np.random.default_rng(2).uniform(-1, 1, (10, 3, 6))
+    for g in goals:
+        out = batched.step(g)
+        for i, single in enumerate(singles):
+            expected = single.step(g[i])
+            assert np.abs(out[i] - expected).max() <= 1e-5 * np.abs(expected).max()
+
+
+def test_batch_stepper_rejects_bad_input_with_clear_errors() -> None:
+    model = _model("goal_pvred", hidden=13)
+    stepper = model.batch_inference_stepper(_history(3))
+    with pytest.raises(InvalidInputError, match=r"needs goals \[3, 6\]"):
+        stepper.step(None)
+    with pytest.raises(InvalidInputError, match=r"finite \[3, 6\]"):
+        stepper.step(np.zeros((2, 6)))
+    bad = np.zeros((3, 6))
+    bad[1, 2] = np.inf
+    with pytest.raises(InvalidInputError, match=r"finite \[3, 6\]"):
+        stepper.step(bad)
+    with pytest.raises(InvalidInputError, match=r"bool array of shape \(3,\)"):
+        stepper.reset_rows([1, 0, 0], _history(1))
+    with pytest.raises(InvalidInputError, match="2 row"):
+        stepper.reset_rows(np.array([True, True, False]), _history(1))
+    with pytest.raises(InvalidInputError, match="takes no goal"):
+        _model("pvred", hidden=13).batch_inference_stepper(_history(2)).step(np.zeros((2, 6)))
+    with pytest.raises(InvalidInputError, match="eval mode"):
+        _model("pvred", hidden=13).train().batch_inference_stepper(_history(2))
+    # a refused call leaves the stepper as it was
+    other = model.batch_inference_stepper(_history(3))
+    g = np.full((3, 6), 0.3)
+    assert np.array_equal(stepper.step(g), other.step(g))

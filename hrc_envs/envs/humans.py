@@ -26,7 +26,7 @@ loads a checkpoint, ``"zerovel"`` is the weightless zero-velocity baseline.
 from __future__ import annotations
 
 import abc
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, ClassVar
 
@@ -37,12 +37,17 @@ from hrc_envs.episodes import Episode
 from hrc_envs.errors import HrcEnvsError, InvalidInputError, UnknownNameError
 from hrc_envs.kinematics.human import STATE_DIM
 from hrc_envs.predict.base import GOAL_DIM, MotionPredictor
-from hrc_envs.predict.recurrent import InferenceStepper, RecurrentPredictor
+from hrc_envs.predict.recurrent import (
+    BatchInferenceStepper,
+    InferenceStepper,
+    RecurrentPredictor,
+)
 
 __all__ = [
     "HUMAN_CONTROLLERS",
     "ForecastHuman",
     "GoalHuman",
+    "GoalHumanBatch",
     "HumanController",
     "OptimizedHuman",
     "PredictorContext",
@@ -265,6 +270,10 @@ class GoalHuman(_PredictorHuman):
     autograd, goal features and the conversion to the MoGaze state in float64 NumPy), which
     follows :meth:`MotionPredictor.step` to float32 rounding; any other predictor is stepped
     through :meth:`MotionPredictor.step`. ``fast=False`` forces the latter.
+
+    A human that joined a :class:`GoalHumanBatch` (the native vector env's humans) computes
+    nothing itself: :meth:`reset` hands its history to the batch, :meth:`step` returns the frame
+    the batch's last :meth:`GoalHumanBatch.step` made for its row.
     """
 
     name = "goal"
@@ -281,11 +290,21 @@ class GoalHuman(_PredictorHuman):
         super().__init__(predictor, threads=threads)
         self.fast = bool(fast)
         self._stepper: InferenceStepper | None = None
+        self._batch: GoalHumanBatch | None = None
+        self._row = -1
+
+    @property
+    def batch(self) -> GoalHumanBatch | None:
+        """The :class:`GoalHumanBatch` this human belongs to (None: it steps on its own)."""
+        return self._batch
 
     def reset(self, episode: Episode, horizon: int) -> None:
         super().reset(episode, horizon)
         assert self.predictor is not None
         self._stepper = self._state = None
+        if self._batch is not None:
+            self._batch._queue_reset(self._row, self._history(episode)[0])
+            return
         with self.context:
             model = self.predictor
             if self.fast and isinstance(model, RecurrentPredictor) and not model.training:
@@ -295,6 +314,10 @@ class GoalHuman(_PredictorHuman):
 
     def step(self, goal: np.ndarray | None) -> np.ndarray:
         assert self.predictor is not None
+        if self._batch is not None:
+            frame = self._batch._take(self._row, goal)
+            self.t += 1
+            return frame
         if self._stepper is not None:
             if goal is None:
                 self._goal_tensor(goal)  # raises the same error as the generic path
@@ -306,6 +329,191 @@ class GoalHuman(_PredictorHuman):
             out, self._state = self.predictor.step(self._state, None, self._goal_tensor(goal))
         self.t += 1
         return out[0].double().numpy()
+
+
+# ---------------------------------------------------------------------- predictor-state batching
+# The general path of GoalHumanBatch: a predictor's state is opaque, but every predictor of this
+# package keeps it as (named) tuples of batch-first tensors (and None). These helpers stack and
+# overwrite such trees row-wise.
+
+
+def _tree_map(fn: Callable[..., Any], *trees: Any) -> Any:
+    first = trees[0]
+    if first is None:
+        return None
+    if isinstance(first, torch.Tensor):
+        return fn(*trees)
+    if isinstance(first, tuple):
+        items = [_tree_map(fn, *parts) for parts in zip(*trees, strict=True)]
+        return type(first)(*items) if hasattr(first, "_fields") else tuple(items)
+    if isinstance(first, list):
+        return [_tree_map(fn, *parts) for parts in zip(*trees, strict=True)]
+    raise InvalidInputError(
+        f"cannot batch a predictor state containing a {type(first).__name__}; batched humans "
+        "need states made of (named) tuples of batch-first tensors"
+    )
+
+
+def _replace_rows(batched: Any, index: torch.Tensor, fresh: Any) -> Any:
+    """A copy of ``batched`` whose rows ``index`` are the rows of the batched state ``fresh``."""
+
+    def put(old: torch.Tensor, new: torch.Tensor) -> torch.Tensor:
+        out = old.clone()
+        out[index] = new
+        return out
+
+    return _tree_map(put, batched, fresh)
+
+
+class GoalHumanBatch:
+    """Several :class:`GoalHuman` controllers (one per env, one shared predictor) stepped
+    together: one batched predictor call per control step for all of them.
+
+    The seam between the native vector env and its single envs: each env keeps its own
+    ``GoalHuman`` and calls it as usual; this object owns the predictor state of all of them
+    (row ``i`` = ``humans[i]``). Per control step, :meth:`step` is called once with every row's
+    goal (the env's ``info["task"]["human_goal"]``, the goal its next step passes to its human),
+    then each env's own ``step()`` takes its row's frame. A human's ``reset`` queues its new
+    history; queued rows are re-encoded together at the next :meth:`step`.
+
+    With a recurrent predictor in eval mode (and ``fast`` humans) the rows run on one
+    :class:`~hrc_envs.predict.recurrent.BatchInferenceStepper` (a batch of one on the single
+    env's :class:`~hrc_envs.predict.recurrent.InferenceStepper`); otherwise the predictor's
+    :meth:`~hrc_envs.predict.MotionPredictor.encode` / ``step`` on the stacked state.
+
+    Args:
+        humans: the controllers (same predictor; ``fast`` and ``threads`` of the first apply).
+
+    Raises:
+        InvalidInputError: no humans, not all :class:`GoalHuman`, different predictors, or a
+            human that already belongs to a batch.
+    """
+
+    def __init__(self, humans: Sequence[HumanController]) -> None:
+        if not humans:
+            raise InvalidInputError("GoalHumanBatch needs at least one GoalHuman")
+        bad = [type(h).__name__ for h in humans if not isinstance(h, GoalHuman)]
+        if bad:
+            raise InvalidInputError(
+                f"GoalHumanBatch batches 'goal' humans (GoalHuman) only, got {', '.join(bad)}"
+            )
+        goal_humans = [h for h in humans if isinstance(h, GoalHuman)]
+        model = goal_humans[0].predictor
+        if any(h.predictor is not model for h in goal_humans):
+            raise InvalidInputError("the humans of a GoalHumanBatch must share one predictor")
+        if any(h.batch is not None for h in goal_humans):
+            raise InvalidInputError("a GoalHuman can belong to one GoalHumanBatch only")
+        assert model is not None
+        self.predictor = model
+        self.humans = tuple(goal_humans)
+        self.size = len(goal_humans)
+        self.fast = (
+            goal_humans[0].fast and isinstance(model, RecurrentPredictor) and not model.training
+        )
+        self.context = PredictorContext(goal_humans[0].context.threads)
+        self._dtype = _dtype(model)
+        self._pending: dict[int, torch.Tensor] = {}
+        self._stepper: BatchInferenceStepper | InferenceStepper | None = None
+        self._state: Any = None
+        self._goals = np.zeros((self.size, GOAL_DIM))
+        self._frames = np.zeros((self.size, STATE_DIM))
+        self._ready = np.zeros(self.size, dtype=bool)
+        for row, human in enumerate(goal_humans):
+            human._batch, human._row = self, row
+            human._stepper = human._state = None
+
+    def step(self, goals: np.ndarray, rows: Sequence[int] | None = None) -> np.ndarray:
+        """One predictor step of every row; ``goals [size, 6]`` (m, world frame); ``rows``: the
+        rows whose envs step next (default all; the others are advanced too, with their goal,
+        but their frame is not handed out: an env about to be reset). Returns the frames
+        ``[size, 66]`` (a buffer overwritten by the next call).
+
+        Raises:
+            HrcEnvsError: a row's human was never reset.
+            InvalidInputError: goals of the wrong shape or not finite.
+        """
+        g = np.asarray(goals, dtype=np.float64)
+        if g.shape != (self.size, GOAL_DIM) or not np.isfinite(g).all():
+            raise InvalidInputError(
+                f"goals must be a finite [{self.size}, {GOAL_DIM}] array (one per human), got "
+                f"shape {g.shape}"
+            )
+        with self.context:
+            if self._pending:
+                self._encode_pending()
+            if isinstance(self._stepper, InferenceStepper):  # one row
+                self._frames[0] = self._stepper.step(g[0])
+            elif self.fast:
+                assert self._stepper is not None
+                self._frames[:] = self._stepper.step(g)
+            else:
+                goal_t = torch.as_tensor(g, dtype=self._dtype)
+                out, self._state = self.predictor.step(self._state, None, goal_t)
+                self._frames[:] = out.double().numpy()
+        self._goals[:] = g
+        self._ready[:] = False
+        self._ready[slice(None) if rows is None else list(rows)] = True
+        return self._frames
+
+    def _queue_reset(self, row: int, history: torch.Tensor) -> None:
+        self._pending[row] = history
+        self._ready[row] = False
+
+    def _take(self, row: int, goal: np.ndarray | None) -> np.ndarray:
+        """Row ``row``'s frame of the last :meth:`step` (once), checked against ``goal``."""
+        if not self._ready[row]:
+            raise HrcEnvsError(
+                f"this 'goal' human is row {row} of a GoalHumanBatch: call the batch's step(goals) "
+                "before each step of its env"
+            )
+        if goal is None or not np.array_equal(goal, self._goals[row]):
+            raise HrcEnvsError(
+                f"GoalHumanBatch row {row} was stepped with goal {self._goals[row].tolist()} but "
+                f"its env's step passes {None if goal is None else np.asarray(goal).tolist()}; "
+                "give the batch each env's info['task']['human_goal'] of its last reset/step"
+            )
+        self._ready[row] = False
+        return self._frames[row].copy()
+
+    def _encode_pending(self) -> None:
+        """Encode the queued histories (one call per history length) into their rows."""
+        first = self._stepper is None and self._state is None
+        if first and len(self._pending) < self.size:
+            missing = sorted(set(range(self.size)) - set(self._pending))
+            raise HrcEnvsError(
+                f"GoalHumanBatch: the human(s) of row(s) {missing} were never reset; reset every "
+                "env before the first step"
+            )
+        pending, self._pending = self._pending, {}
+        groups: dict[int, list[int]] = {}
+        for row in sorted(pending):
+            groups.setdefault(int(pending[row].shape[0]), []).append(row)
+        for rows in groups.values():
+            histories = torch.stack([pending[r] for r in rows])
+            if self.fast and self.size == 1:  # one row: the single env's own stepper
+                assert isinstance(self.predictor, RecurrentPredictor)
+                self._stepper = self.predictor.inference_stepper(histories)
+                continue
+            if first:  # every row starts from the first group's first history
+                base = histories[:1].expand(self.size, *histories.shape[1:])
+                base = base.clone()
+                base[rows] = histories
+                if self.fast:
+                    assert isinstance(self.predictor, RecurrentPredictor)
+                    self._stepper = self.predictor.batch_inference_stepper(base)
+                else:
+                    self._state = self.predictor.encode(base)
+                first = False
+                continue
+            mask = np.zeros(self.size, dtype=bool)
+            mask[rows] = True
+            if self.fast:
+                assert self._stepper is not None
+                self._stepper.reset_rows(mask, histories)
+            else:
+                index = torch.as_tensor(rows, dtype=torch.long)
+                fresh = self.predictor.encode(histories)
+                self._state = _replace_rows(self._state, index, fresh)
 
 
 class OptimizedHuman(_PredictorHuman):

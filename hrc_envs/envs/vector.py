@@ -4,10 +4,14 @@
 sub-env is the ordinary single environment (its own :class:`~hrc_envs.envs.world.World`, i.e. its
 own ``MjData``, episode list and random generator), so physics, rewards, observations and infos
 are exactly the single env's code. What is batched is the human: with the default ``goal`` human,
-all sub-envs share one predictor and every vector step makes **one** batched
-:meth:`MotionPredictor.step <hrc_envs.predict.MotionPredictor.step>` call for all humans
-(the sub-envs' predictor states stacked along the batch axis), instead of ``num_envs`` batch-1
-calls. Other human controllers (``replay``, ``forecast``, ``optimized``) are stepped per sub-env.
+all sub-envs share one predictor and their humans form one
+:class:`~hrc_envs.envs.humans.GoalHumanBatch`, so every vector step makes **one** batched
+predictor step for all humans (a :class:`~hrc_envs.predict.recurrent.BatchInferenceStepper`
+over ``num_envs`` rows; a sub-env that resets re-encodes only its row) instead of ``num_envs``
+batch-1 steps. Each row gets the goal its sub-env's last info reported
+(``info["task"]["human_goal"]``, the goal that env's next step passes to its human; the human
+checks they agree). Other human controllers (``replay``, ``forecast``, ``optimized``) are stepped
+per sub-env.
 
 ``gymnasium.make_vec("HRC-Handover-v0", num_envs=N)`` builds it (the ids register it as their
 ``vector_entry_point``); ``vectorization_mode="sync"`` / ``"async"`` still give gymnasium's
@@ -26,22 +30,15 @@ returns per-sub-env info dicts instead of gymnasium's batched info (what stable-
 from __future__ import annotations
 
 import importlib
-import inspect
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
-import torch
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space, concatenate, create_empty_array
 
-from hrc_envs.envs.base import ACTION_DIM, HRCEnv
-from hrc_envs.envs.humans import (
-    HUMAN_CONTROLLERS,
-    GoalHuman,
-    PredictorContext,
-    resolve_predictor,
-)
+from hrc_envs.envs.base import ACTION_DIM, ACTION_TOLERANCE, HRCEnv
+from hrc_envs.envs.humans import HUMAN_CONTROLLERS, GoalHumanBatch, resolve_predictor
 from hrc_envs.envs.registration import ENV_IDS, MAX_EPISODE_STEPS
 from hrc_envs.errors import InvalidInputError, UnknownNameError
 from hrc_envs.predict.base import MotionPredictor
@@ -53,63 +50,6 @@ __all__ = [
     "make_vector_env",
     "pick_handover_vector",
 ]
-
-
-# ---------------------------------------------------------------------- predictor-state batching
-# A predictor's state is opaque, but every predictor of this package keeps it as (named) tuples of
-# batch-first tensors (and None). These helpers stack, index and overwrite such trees row-wise.
-
-
-def _tree_map(fn: Callable[..., Any], *trees: Any) -> Any:
-    first = trees[0]
-    if first is None:
-        return None
-    if isinstance(first, torch.Tensor):
-        return fn(*trees)
-    if isinstance(first, tuple):
-        items = [_tree_map(fn, *parts) for parts in zip(*trees, strict=True)]
-        return type(first)(*items) if hasattr(first, "_fields") else tuple(items)
-    if isinstance(first, list):
-        return [_tree_map(fn, *parts) for parts in zip(*trees, strict=True)]
-    raise InvalidInputError(
-        f"cannot batch a predictor state containing a {type(first).__name__}; the vector env "
-        "batches states made of (named) tuples of batch-first tensors"
-    )
-
-
-def _stack_states(states: Sequence[Any]) -> Any:
-    return _tree_map(lambda *xs: torch.cat(xs, dim=0), *states)
-
-
-def _replace_rows(batched: Any, rows: Sequence[int], states: Sequence[Any]) -> Any:
-    """A copy of ``batched`` whose rows ``rows`` are the batch-1 ``states`` (in order)."""
-    index = torch.as_tensor(list(rows), dtype=torch.long)
-    fresh = _stack_states(states)
-
-    def put(old: torch.Tensor, new: torch.Tensor) -> torch.Tensor:
-        out = old.clone()
-        out[index] = new
-        return out
-
-    return _tree_map(put, batched, fresh)
-
-
-class _BatchedGoalHuman(GoalHuman):
-    """The ``goal`` human whose next frame the vector env computes for all sub-envs at once.
-
-    :meth:`step` returns the frame set in :attr:`prepared` (the env's own ``step`` then runs
-    unchanged); without one it steps its predictor alone, as :class:`GoalHuman` does.
-    """
-
-    prepared: np.ndarray | None = None
-
-    def step(self, goal: np.ndarray | None) -> np.ndarray:
-        frame = self.prepared
-        if frame is None:
-            return super().step(goal)
-        self.prepared = None
-        self.t += 1
-        return frame
 
 
 def _env_class(env_id: str) -> type[HRCEnv]:
@@ -136,6 +76,8 @@ class HRCVectorEnv(VectorEnv):
         envs: the sub-envs (:class:`~hrc_envs.envs.base.HRCEnv`, unwrapped).
         predictor: the shared predictor (None for a ``replay`` human).
         batched: whether the humans are stepped in one batched call (``goal`` human).
+        humans: the sub-envs' humans as one :class:`~hrc_envs.envs.humans.GoalHumanBatch` (None
+            unless batched).
     """
 
     def __init__(
@@ -183,20 +125,9 @@ class HRCVectorEnv(VectorEnv):
         self.autoreset_mode = mode
         self.envs: list[HRCEnv] = [cls(**env_kwargs) for _ in range(self.num_envs)]
         self.batched = human == "goal"
-        self._humans: list[_BatchedGoalHuman] = []
-        if self.batched:
-            # the batched call needs the predictor's own state (encode/step), not a per-env
-            # fast path (GoalHuman's ``fast`` inference stepper, where it has one)
-            extra = {"fast": False} if "fast" in inspect.signature(GoalHuman).parameters else {}
-            for env in self.envs:
-                old = env._human
-                env._human = _BatchedGoalHuman(old.predictor, threads=old.context.threads, **extra)
-                self._humans.append(env._human)
-            self._context = self._humans[0].context
-            self._dtype = self._humans[0]._dtype
-        else:
-            self._context = PredictorContext(None)
-        self._state: Any = None
+        self.humans: GoalHumanBatch | None = None
+        if self.batched:  # every sub-env keeps its own GoalHuman; the batch steps them all
+            self.humans = GoalHumanBatch([env.human for env in self.envs])
 
         first = self.envs[0]
         self.metadata = {**type(first).metadata, "autoreset_mode": mode}
@@ -212,7 +143,7 @@ class HRCVectorEnv(VectorEnv):
         self._elapsed = np.zeros(self.num_envs, dtype=np.int64)
         self._needs_reset = np.ones(self.num_envs, dtype=bool)
         self._autoreset = np.zeros(self.num_envs, dtype=bool)
-        self._goals = np.zeros((self.num_envs, 6))
+        self._goals = np.zeros((self.num_envs, 6))  # each sub-env's next human goal
         self._np_random_seed = None
 
     # ------------------------------------------------------------------ gymnasium API
@@ -261,7 +192,6 @@ class HRCVectorEnv(VectorEnv):
             if isinstance(episodes, list):
                 sub_options["episode"] = episodes[i]
             self._obs_list[i], infos[i] = self._reset_one(i, seeds[i], sub_options)
-        self._sync_states(rows)
         self._autoreset[mask] = False
         vector_info: dict[str, Any] = {}
         for i in rows:
@@ -305,14 +235,13 @@ class HRCVectorEnv(VectorEnv):
         terms = np.zeros(n, dtype=bool)
         truncs = np.zeros(n, dtype=bool)
         infos: list[dict[str, Any]] = [{} for _ in range(n)]
-        reset_rows: list[int] = []
         for i in range(n):
             env = self.envs[i]
             if resetting[i]:
                 self._obs_list[i], infos[i] = self._reset_one(i, None, None)
-                reset_rows.append(i)
                 continue
             obs, reward, term, trunc, info = env.step(actions[i])
+            self._goals[i] = info["task"]["human_goal"]
             self._elapsed[i] += 1
             if self.max_episode_steps is not None and self._elapsed[i] >= self.max_episode_steps:
                 trunc = True
@@ -321,9 +250,7 @@ class HRCVectorEnv(VectorEnv):
                 final_obs, final_info = obs, info
                 obs, info = self._reset_one(i, None, None)
                 info = {**info, "final_obs": final_obs, "final_info": final_info}
-                reset_rows.append(i)
             self._obs_list[i], infos[i] = obs, info
-        self._sync_states(reset_rows)
         self._autoreset = terms | truncs
         if self.autoreset_mode == AutoresetMode.SAME_STEP:
             self._autoreset[:] = False
@@ -363,57 +290,47 @@ class HRCVectorEnv(VectorEnv):
     # ------------------------------------------------------------------ internals
 
     def _check_actions(self, actions: Any) -> np.ndarray:
+        """``actions`` as a float64 ``(num_envs, 8)`` array, clipped to [-1, 1] within the
+        single env's tolerance; every row is checked before any sub-env moves."""
+        valid = f"a ({self.num_envs}, {ACTION_DIM}) array in [-1, 1] (one row per sub-env)"
         try:
-            a = np.asarray(actions, dtype=np.float64)
+            a = np.array(actions, dtype=np.float64)
         except (TypeError, ValueError):
-            raise InvalidInputError(
-                f"actions must be a ({self.num_envs}, {ACTION_DIM}) array in [-1, 1]; got "
-                f"{actions!r}"
-            ) from None
+            raise InvalidInputError(f"actions must be {valid}; got {actions!r}") from None
         if a.shape != (self.num_envs, ACTION_DIM):
+            raise InvalidInputError(f"actions must be {valid}; got shape {a.shape}")
+        finite = np.isfinite(a)
+        if not finite.all():
+            i = int(np.flatnonzero(~finite.all(axis=1))[0])
+            bad = np.flatnonzero(~finite[i]).tolist()
             raise InvalidInputError(
-                f"actions must be a ({self.num_envs}, {ACTION_DIM}) array in [-1, 1] (one row per "
-                f"sub-env); got shape {a.shape}"
+                f"sub-env {i}: action has NaN/inf at index {bad}; actions must be {valid}"
             )
-        for i, row in enumerate(a):  # every row is valid before any sub-env moves
-            try:
-                self.envs[i]._check_action(row)
-            except InvalidInputError as exc:
-                raise InvalidInputError(f"sub-env {i}: {exc}") from None
+        outside = np.abs(a) > 1.0 + ACTION_TOLERANCE
+        if outside.any():
+            i = int(np.flatnonzero(outside.any(axis=1))[0])
+            bad = np.flatnonzero(outside[i]).tolist()
+            raise InvalidInputError(
+                f"sub-env {i}: action out of range at index {bad} ({a[i, bad].tolist()}); the "
+                "valid range is [-1, 1] per element (scaled by Pepper's limits)"
+            )
+        np.clip(a, -1.0, 1.0, out=a)
         return a
 
     def _reset_one(
         self, i: int, seed: int | None, options: dict[str, Any] | None
     ) -> tuple[Any, dict[str, Any]]:
         obs, info = self.envs[i].reset(seed=seed, options=options)
+        self._goals[i] = info["task"]["human_goal"]
         self._elapsed[i] = 0
         self._needs_reset[i] = False
         return obs, info
 
-    def _sync_states(self, rows: Sequence[int]) -> None:
-        """Take the predictor states of freshly reset sub-envs into the batched state."""
-        if not self.batched or not rows:
-            return
-        if self._state is None or len(rows) == self.num_envs:
-            states = [h._state for h in self._humans]
-            self._state = None if any(s is None for s in states) else _stack_states(states)
-            return
-        self._state = _replace_rows(self._state, rows, [self._humans[i]._state for i in rows])
-
     def _step_humans(self, stepping: list[int]) -> None:
-        """One batched predictor step; frames handed to the stepping sub-envs' humans."""
-        assert self.predictor is not None
-        goals = self._goals
-        for i in stepping:
-            goals[i] = self.envs[i]._current_goal()
-        if self._state is None:
-            self._state = _stack_states([h._state for h in self._humans])
-        goal_t = torch.as_tensor(goals, dtype=self._dtype)
-        with self._context:
-            frames, self._state = self.predictor.step(self._state, None, goal_t)
-            frames = frames.double().numpy()
-        for i in stepping:
-            self._humans[i].prepared = frames[i]
+        """One batched predictor step for all humans; the frames go to the stepping sub-envs'
+        humans, each with the goal its env passes in its ``step`` (the last info's)."""
+        assert self.humans is not None
+        self.humans.step(self._goals, stepping)
 
     def _add_info(
         self, vector_infos: dict[str, Any], env_info: dict[str, Any], env_num: int

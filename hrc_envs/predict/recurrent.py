@@ -29,7 +29,9 @@ step (the recurrent product for the next step comes with it). Gate order and equ
 ``mm`` (bias as an extra input row; NumPy's BLAS for one history on the CPU), controls and goals
 included; it agrees with the autograd path to float32 rounding, not bit for bit, and zero
 controls still reproduce the uncontrolled rollout exactly. Environments step one history with
-:class:`InferenceStepper` (:meth:`RecurrentPredictor.inference_stepper`). With autograd,
+:class:`InferenceStepper` (:meth:`RecurrentPredictor.inference_stepper`), the vector env all its
+sub-envs' histories with :class:`BatchInferenceStepper`
+(:meth:`RecurrentPredictor.batch_inference_stepper`). With autograd,
 :meth:`rollout_6d` and :meth:`step` share one code path and agree bit for bit.
 
 **Dropout** (training mode only) follows Keras' ``GRU(dropout, recurrent_dropout)`` which the
@@ -68,6 +70,7 @@ from hrc_envs.predict.representation import (
 )
 
 __all__ = [
+    "BatchInferenceStepper",
     "DropoutMasks",
     "InferenceStepper",
     "RecurrentPredictor",
@@ -450,6 +453,152 @@ class InferenceStepper:
         )
         angles = out[3:].reshape(-1, 3)  # a view: out is contiguous
         _rotation_6d_to_euler_into(v[3:].reshape(-1, 6).T, angles.T)
+        return out
+
+
+class BatchInferenceStepper:
+    """:class:`InferenceStepper` over ``B`` histories at once (the native vector env's humans).
+
+    Made by :meth:`RecurrentPredictor.batch_inference_stepper`. Every :meth:`step` advances all
+    ``B`` rows with one :class:`_Kernel` step (two matrix products per layer for the whole
+    batch); :meth:`reset_rows` re-encodes some rows from new histories (a sub-env that starts a
+    new episode) and leaves the others as they are. Each row equals :meth:`~RecurrentPredictor.
+    encode` of its history followed by :meth:`~RecurrentPredictor.step` with its goals, to
+    float32 rounding (a product over B rows may sum in another order than over one), also after
+    a row reset. Buffers are preallocated; the goal features and the conversion back to MoGaze
+    states run in float64 NumPy for all rows together, as :class:`InferenceStepper` does for one.
+
+    Args:
+        model: the predictor (eval mode).
+        histories: ``[B, k, 66]`` observed states, one history per row.
+    """
+
+    def __init__(self, model: RecurrentPredictor, histories: Tensor) -> None:
+        if model.training:
+            raise InvalidInputError("an inference stepper needs the model in eval mode")
+        histories = model._check_history(histories)
+        if histories.device.type != "cpu":
+            raise InvalidInputError(
+                f"an inference stepper runs on the CPU; got histories on {histories.device}"
+            )
+        self.model = model
+        self.batch = batch = int(histories.shape[0])
+        self.takes_goal = model.takes_goal
+        self._velocity_input = model.velocity_input
+        with torch.inference_mode(False), torch.no_grad():  # see _Kernel
+            inputs, frame, velocity, heading = model._prepare(histories.detach())
+            kernel = _Kernel(model, batch, frame.dtype, frame.device)
+            self._kernel = kernel.start(inputs, frame, velocity)
+        self._dtype = frame.dtype
+        # heading frames per row (float64): origin x, y and the heading's cos, sin
+        self._heading = np.zeros((4, batch))
+        self._heading[2] = 1.0
+        if heading is not None:
+            self._heading[:] = np.stack([t.double().numpy() for t in heading])
+        self._x = [x.numpy() for x in kernel.x]
+        self._g = [g.numpy() for g in kernel.goal]
+        self._pose = np.empty((batch, POSE6D_DIM))
+        self._states = np.empty((batch, STATE_DIM))
+        joints = (STATE_DIM - 3) // 3
+        # [6, B, J] and [3, B, J] views: the 6-D rotations in, the Euler angles out
+        self._d6 = self._pose[:, 3:].reshape(batch, joints, 6).transpose(2, 0, 1)
+        self._angles = self._states[:, 3:].reshape(batch, joints, 3).transpose(2, 0, 1)
+        assert np.shares_memory(self._angles, self._states)
+        assert np.shares_memory(self._d6, self._pose)
+
+    def reset_rows(self, mask: Any, histories: Tensor) -> None:
+        """Re-encode the rows where ``mask [B]`` (bool) is True from ``histories [m, k, 66]`` (one
+        per True entry, in row order); the other rows keep their state."""
+        rows = np.asarray(mask)
+        if rows.shape != (self.batch,) or rows.dtype != np.bool_:
+            raise InvalidInputError(
+                f"reset_rows: mask must be a bool array of shape ({self.batch},), got "
+                f"{np.shape(mask)} {getattr(rows, 'dtype', type(mask).__name__)}"
+            )
+        count = int(rows.sum())
+        if count == 0:
+            return
+        model = self.model
+        histories = model._check_history(histories)
+        if histories.shape[0] != count:
+            raise InvalidInputError(
+                f"reset_rows: {count} row(s) selected but {histories.shape[0]} histories given "
+                "(one [k, 66] history per True entry of the mask)"
+            )
+        index = torch.from_numpy(np.flatnonzero(rows))
+        big = self._kernel
+        with torch.inference_mode(False), torch.no_grad():
+            inputs, frame, velocity, heading = model._prepare(histories.detach().to(self._dtype))
+            small = model._kernel(frame)
+            try:
+                small.start(inputs, frame, velocity)
+                k, three = big.k, 3 * big.size
+                for layer in range(big.layers):
+                    big.h[layer][index] = small.h[layer]
+                    if layer < big.layers - 1:  # lower layers: their recurrent gates
+                        big.low[layer][index, three:] = small.low[layer][:, three:]
+                big.gates[k][index] = small.gates[0]
+                big.x[k][index] = small.x[0]
+                big.d[k][index] = small.d[0]
+                big.goal[k][index] = 0.0
+            finally:
+                pool = model._kernels
+                pool[small.key] = small
+                while len(pool) > _POOL_SIZE:
+                    pool.pop(next(iter(pool)))
+        if heading is not None:
+            self._heading[:, rows] = np.stack([t.double().numpy() for t in heading])
+
+    def step(self, goals: np.ndarray | None = None) -> np.ndarray:
+        """The next states ``[B, 66]`` (float64, m and rad; a buffer overwritten by the next
+        call); ``goals [B, 6]`` world-frame palm and base targets (m) for goal-conditioned
+        models, one row per history."""
+        kernel = self._kernel
+        if self.takes_goal:
+            if goals is None:
+                raise InvalidInputError(
+                    f"a goal-conditioned predictor needs goals [{self.batch}, {GOAL_DIM}] every step"
+                )
+            g = np.asarray(goals, dtype=np.float64)
+            if g.shape != (self.batch, GOAL_DIM) or not np.isfinite(g).all():
+                raise InvalidInputError(
+                    f"goals must be a finite [{self.batch}, {GOAL_DIM}] array (one goal per "
+                    f"row), got shape {g.shape}"
+                )
+            self._goal_features(g, self._x[kernel.k], self._g[kernel.k])
+        elif goals is not None:
+            raise InvalidInputError("this predictor takes no goal; pass goals=None")
+        kernel.step()
+        return self._to_states(self._x[kernel.k])
+
+    def _goal_features(self, goal: np.ndarray, x: np.ndarray, feats: np.ndarray) -> None:
+        """:func:`~hrc_envs.predict.goal.relative_goal_features` of every row's goal."""
+        ox, oy, cos, sin = (t[:, None] for t in self._heading)
+        wx, wy = goal[:, 0::3] - ox, goal[:, 1::3] - oy  # palm, base targets: [B, 2]
+        gx, gy = cos * wx + sin * wy, cos * wy - sin * wx  # world -> model frame
+        pose = x[:, :5].astype(np.float64)
+        ax, ay = pose[:, 3:4], pose[:, 4:5]
+        inv = 1.0 / np.sqrt(ax * ax + ay * ay + 1e-12)
+        c, s = ax * inv, ay * inv
+        dx, dy = gx - pose[:, 0:1], gy - pose[:, 1:2]
+        feats[:, 0::3] = c * dx + s * dy
+        feats[:, 1::3] = c * dy - s * dx
+        feats[:, 2::3] = goal[:, 2::3] - pose[:, 2:3]
+
+    def _to_states(self, x: np.ndarray) -> np.ndarray:
+        """Model-frame internal poses ``[B, 129]`` to world MoGaze states (float64)."""
+        ox, oy, cos, sin = self._heading
+        v, out = self._pose, self._states
+        np.copyto(v, x)
+        px, py = v[:, 0].copy(), v[:, 1]
+        out[:, 0] = cos * px - sin * py + ox
+        out[:, 1] = sin * px + cos * py + oy
+        out[:, 2] = v[:, 2]
+        for col in (3, 6):  # the base rotation's two 6-D columns, back to the world frame
+            cx, cy = v[:, col].copy(), v[:, col + 1]
+            v[:, col] = cos * cx - sin * cy
+            v[:, col + 1] = sin * cx + cos * cy
+        _rotation_6d_to_euler_into(self._d6, self._angles)
         return out
 
 
@@ -912,6 +1061,22 @@ class RecurrentPredictor(MotionPredictor):
         if self.training:
             raise InvalidInputError("inference_stepper needs the model in eval mode (model.eval())")
         return InferenceStepper(self, self._check_history(history))
+
+    def batch_inference_stepper(self, histories: Tensor) -> BatchInferenceStepper:
+        """A fast :meth:`encode` + :meth:`step` of ``B`` histories at once (eval mode only).
+
+        Args:
+            histories: ``[B, k, 66]`` observed states.
+
+        Returns:
+            A :class:`BatchInferenceStepper`; ``step(goals [B, 6])`` returns the next states
+            ``[B, 66]`` and ``reset_rows(mask, histories)`` re-encodes some rows.
+        """
+        if self.training:
+            raise InvalidInputError(
+                "batch_inference_stepper needs the model in eval mode (model.eval())"
+            )
+        return BatchInferenceStepper(self, self._check_history(histories))
 
     def rollout_6d(
         self,
