@@ -105,7 +105,9 @@ class TaskConfig:
             quarter turn per second) made ipopt fail on 2 of 3 episodes it solved unbounded
             (the box's rows are dense in the increments ipopt iterates on), while the unbounded
             plans stayed within walking speed (largest offset 1.7, human base at most 2.6 m in
-            2 s, 1.3 m/s), so the default leaves the human free and lets ``alpha^H`` limit it.
+            2 s), so the default leaves the human free and lets ``alpha^H`` limit it. Unbounded,
+            a solve that fails can leave the human's controls run away (tens of metres in 2 s;
+            ``baselines/results/plan/README.md``): judge such plans by their status.
         dtype: computation dtype.
     """
 
