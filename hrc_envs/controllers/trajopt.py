@@ -36,6 +36,7 @@ from hrc_envs.episodes import Episode
 from hrc_envs.errors import InvalidInputError, UnknownNameError
 from hrc_envs.kinematics.human import STATE_DIM
 from hrc_envs.kinematics.pepper import CONTROL_DIM, PepperKinematics
+from hrc_envs.plan.methods import WEIGHTINGS
 from hrc_envs.predict.base import MotionPredictor
 
 __all__ = [
@@ -47,13 +48,10 @@ __all__ = [
     "task_from_state",
 ]
 
-CO_OPTIMISATION: dict[str, tuple[float, float]] = {
-    "ours": (10.0, 10.0),
-    "human_prio": (100.0, 1.0),
-    "robot_prio": (1.0, 100.0),
-}
-"""Co-optimisation methods and their weights (alpha^H, alpha^R): these are warm-started. Every other
-method of :data:`hrc_envs.plan.METHODS` runs through :func:`~hrc_envs.plan.run_method`, cold."""
+CO_OPTIMISATION: dict[str, tuple[float, float]] = WEIGHTINGS
+"""Co-optimisation methods and their weights (alpha^H, alpha^R), :data:`hrc_envs.plan.WEIGHTINGS`:
+these are warm-started. Every other method of :data:`hrc_envs.plan.METHODS` runs through
+:func:`~hrc_envs.plan.run_method`, cold."""
 
 
 ROLLOUT_SETTINGS: dict[str, Any] = {

@@ -36,7 +36,14 @@ from hrc_envs.plan.constraints import (
 )
 from hrc_envs.plan.evaluator import ConstraintEvaluator, EvaluatorStats
 from hrc_envs.plan.human_model import HumanModel, planning_predictor
-from hrc_envs.plan.methods import METHODS, MethodConfig, get_method, run_method, weighted
+from hrc_envs.plan.methods import (
+    METHODS,
+    WEIGHTINGS,
+    MethodConfig,
+    get_method,
+    run_method,
+    weighted,
+)
 from hrc_envs.plan.metric import (
     DEFAULT_EPSILON,
     fd_metric,
@@ -83,6 +90,7 @@ __all__ = [
     "METHODS",
     "SUCCESS_STATUSES",
     "TASK_BUILDERS",
+    "WEIGHTINGS",
     "Aggregation",
     "ArmLimitConstraint",
     "BoundConstraint",

@@ -44,7 +44,7 @@ from hrc_envs.plan.sampling import rank_samples
 from hrc_envs.plan.solver import SolverOptions, result_at, solve
 from hrc_envs.plan.tasks import PlanningTask
 
-__all__ = ["METHODS", "MethodConfig", "get_method", "run_method", "weighted"]
+__all__ = ["METHODS", "WEIGHTINGS", "MethodConfig", "get_method", "run_method", "weighted"]
 
 
 @dataclass(frozen=True)
@@ -249,6 +249,13 @@ def weighted(alpha_human: float, alpha_robot: float, name: str | None = None) ->
     return method
 
 
+WEIGHTINGS: dict[str, tuple[float, float]] = {
+    "human_prio": (100.0, 1.0),
+    "ours": (10.0, 10.0),
+    "robot_prio": (1.0, 100.0),
+}
+"""The co-optimisation weightings (alpha^H, alpha^R) of thesis 5.6.1, by method name."""
+
 METHODS: dict[str, Method] = {
     "initial": _initial,
     "sample": _sample,
@@ -256,9 +263,7 @@ METHODS: dict[str, Method] = {
     "with_coll": _human_only(True, "with_coll"),
     "robot_avoids": _robot_avoids,
     "human_avoids": _human_avoids,
-    "human_prio": weighted(100.0, 1.0, "human_prio"),
-    "ours": weighted(10.0, 10.0, "ours"),
-    "robot_prio": weighted(1.0, 100.0, "robot_prio"),
+    **{name: weighted(*alphas, name) for name, alphas in WEIGHTINGS.items()},
 }
 """The methods by name (see the module docstring)."""
 
