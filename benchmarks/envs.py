@@ -34,7 +34,6 @@ import cProfile
 import io
 import json
 import os
-import platform
 import pstats
 import statistics
 import sys
@@ -45,6 +44,7 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+from machine_info import describe
 
 ROOT = Path(__file__).resolve().parents[1]
 ENV_IDS = ("HRC-Handover-v0", "HRC-Avoidance-v0", "HRC-PickHandover-v0")
@@ -55,28 +55,7 @@ CLOCKS: dict[str, Callable[[], float]] = {"cpu": time.thread_time, "wall": time.
 
 def machine() -> dict[str, Any]:
     """What the numbers were measured on."""
-    import mujoco
-    import torch
-
-    cpu = platform.processor() or ""
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return {
-        "cpu": cpu,
-        "cores": os.cpu_count(),
-        "python": platform.python_version(),
-        "platform": platform.platform(),
-        "mujoco": mujoco.__version__,
-        "gymnasium": gym.__version__,
-        "torch": torch.__version__,
-        "numpy": np.__version__,
-        "load_average_at_start": list(os.getloadavg()) if hasattr(os, "getloadavg") else None,
-    }
+    return describe()
 
 
 class _Runner:

@@ -30,7 +30,6 @@ import argparse
 import dataclasses
 import json
 import os
-import platform
 import shlex
 import statistics
 import sys
@@ -41,6 +40,7 @@ from typing import Any
 
 import numpy as np
 import torch
+from machine_info import describe
 
 from hrc_envs.plan import (
     Aggregation,
@@ -141,22 +141,7 @@ def _step(ep, cold, human_as: str):  # type: ignore[no-untyped-def]
 
 
 def _machine(threads: int) -> dict[str, Any]:
-    cpu = platform.processor() or ""
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return {
-        "cpu": cpu,
-        "cores": os.cpu_count(),
-        "torch_threads": threads,
-        "torch": torch.__version__,
-        "python": platform.python_version(),
-        "load_average_at_start": list(os.getloadavg()),
-    }
+    return describe(torch_threads=threads)
 
 
 def main() -> None:

@@ -48,7 +48,6 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # before NumPy loads (see ru
 import argparse
 import copy
 import json
-import platform
 import statistics
 import sys
 import time
@@ -59,6 +58,7 @@ from typing import Any
 import numpy as np
 import torch
 import torch.nn.functional as F
+from machine_info import describe
 
 from hrc_envs.predict import build_predictor
 from hrc_envs.predict.recurrent import RecurrentPredictor
@@ -71,30 +71,12 @@ BATCH = 100
 
 def machine(threads: int) -> dict[str, Any]:
     """What the numbers were measured on."""
-    cpu = platform.processor() or ""
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
     blas = [
         line.strip()
         for line in torch.__config__.show().splitlines()
         if "BLAS_INFO" in line or "LAPACK_INFO" in line or "CPU capability" in line
     ]
-    load = os.getloadavg() if hasattr(os, "getloadavg") else None
-    return {
-        "cpu": cpu,
-        "cores": os.cpu_count(),
-        "torch_threads": threads,
-        "torch": torch.__version__,
-        "python": platform.python_version(),
-        "platform": platform.platform(),
-        "blas": blas,
-        "load_average_at_start": load,
-    }
+    return describe(torch_threads=threads, blas=blas)
 
 
 def _gemv_candidates(batch: int, k: int, n: int) -> dict[str, Callable[[], Any]]:

@@ -8,8 +8,7 @@
 1. Env steps per second, single ``HRC-Handover-v0`` (default ``goal`` human, random actions)
    against gymnasium's ``Humanoid-v5`` with random actions, in this process, in interleaved
    blocks (fastest block of each); target: ours >= 0.5 x Humanoid-v5. This is
-   ``benchmarks/envs.py``'s ``run()`` (the environments' own benchmark) when that script exists,
-   else a small loop here with the same method.
+   ``benchmarks/envs.py``'s ``run()`` (the environments' own benchmark).
 2. The native vector env (:class:`hrc_envs.envs.vector.HRCVectorEnv`, one batched predictor call
    per step: :class:`~hrc_envs.predict.recurrent.BatchInferenceStepper` over all sub-envs) at 1,
    4, 16, 64 sub-envs: env steps per second (sub-envs x vector steps / s) and the ratio to one
@@ -32,11 +31,8 @@ from __future__ import annotations
 
 import argparse
 import gc
-import importlib.util
-import inspect
 import json
 import os
-import platform
 import subprocess
 import sys
 import tempfile
@@ -45,7 +41,9 @@ import tracemalloc
 from pathlib import Path
 from typing import Any
 
+import envs as env_benchmark
 import numpy as np
+from machine_info import describe
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results"
@@ -56,29 +54,10 @@ VECTOR_TARGET = 5.0
 
 
 def machine() -> dict[str, Any]:
-    import gymnasium
-    import mujoco
+    """What the numbers were measured on."""
     import torch
 
-    cpu = platform.processor() or ""
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return {
-        "cpu": cpu,
-        "cores": os.cpu_count(),
-        "platform": platform.platform(),
-        "python": platform.python_version(),
-        "torch": torch.__version__,
-        "torch_threads": torch.get_num_threads(),
-        "mujoco": mujoco.__version__,
-        "gymnasium": gymnasium.__version__,
-        "load_average_at_start": list(os.getloadavg()),
-    }
+    return describe(torch_threads=torch.get_num_threads())
 
 
 def rss_mb() -> float:
@@ -94,82 +73,27 @@ CLOCK = time.thread_time
 one-thread predictor run on this thread). ``--clock wall`` switches to elapsed time."""
 
 
-def _steps_per_s(env: Any, steps: int, rng: np.random.Generator) -> float:
-    space = env.action_space
-    actions = rng.uniform(space.low, space.high, (steps, *space.shape)).astype(space.dtype)
-    start = CLOCK()
-    for a in actions:
-        _, _, terminated, truncated, _ = env.step(a)
-        if terminated or truncated:
-            env.reset()
-    return steps / (CLOCK() - start)
-
-
-def _envs_module() -> Any | None:
-    """``benchmarks/envs.py`` (the single-env benchmark of the environments issue), if present."""
-    path = ROOT / "benchmarks" / "envs.py"
-    if not path.is_file():
-        return None
-    spec = importlib.util.spec_from_file_location("benchmarks_envs", path)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module if hasattr(module, "run") else None
-
-
 def single_env(steps: int, rounds: int) -> dict[str, Any]:
-    """Our single env against Humanoid-v5, interleaved, fastest block of each.
-
-    Uses ``benchmarks/envs.py``'s ``run()`` when it exists (same method: interleaved blocks,
-    fastest block, thread CPU time), else the small loop here.
-    """
-    module = _envs_module()
-    if module is not None:
-        wanted = inspect.signature(module.run).parameters
-        kwargs: dict[str, Any] = {"steps": steps, "repeats": rounds}
-        if "clock" in wanted:
-            kwargs["clock"] = "wall" if CLOCK is time.perf_counter else "cpu"
-        payload = module.run((ENV_ID,), **kwargs)
-        ours = payload["results"][ENV_ID]
-        reference_id = payload["settings"]["reference"]
-        ref = payload["results"][reference_id]
-        return {
-            "env_id": ENV_ID,
-            "steps_per_s": ours["steps_per_s"],
-            "reference_id": reference_id,
-            "reference_steps_per_s": ref["steps_per_s"],
-            "ratio": ours["ratio"],
-            "ratio_median": ours.get("ratio_median"),
-            "target_ratio": SINGLE_TARGET,
-            "source": "benchmarks/envs.py run()",
-        }
-    import gymnasium
-
-    import hrc_envs  # noqa: F401
-
-    ours = gymnasium.make(ENV_ID)
-    reference = gymnasium.make(REFERENCE_ID)
-    ours.reset(seed=0)
-    reference.reset(seed=0)
-    rng = np.random.default_rng(0)
-    _steps_per_s(ours, 100, rng)  # warm-up: worlds of the first layouts, predictor weights
-    _steps_per_s(reference, 500, rng)
-    a, b = [], []
-    for _ in range(rounds):
-        a.append(_steps_per_s(ours, steps, rng))
-        b.append(_steps_per_s(reference, steps * 5, rng))
-    ours.close()
-    reference.close()
-    best_a, best_b = max(a), max(b)
+    """Our single env against Humanoid-v5: ``benchmarks/envs.py``'s ``run()`` (interleaved blocks,
+    fastest block of each, the clock of this run)."""
+    payload = env_benchmark.run(
+        (ENV_ID,),
+        steps=steps,
+        repeats=rounds,
+        clock="wall" if CLOCK is time.perf_counter else "cpu",
+    )
+    ours = payload["results"][ENV_ID]
+    reference_id = payload["settings"]["reference"]
+    ref = payload["results"][reference_id]
     return {
         "env_id": ENV_ID,
-        "steps_per_s": best_a,
-        "reference_id": REFERENCE_ID,
-        "reference_steps_per_s": best_b,
-        "ratio": best_a / best_b,
+        "steps_per_s": ours["steps_per_s"],
+        "reference_id": reference_id,
+        "reference_steps_per_s": ref["steps_per_s"],
+        "ratio": ours["ratio"],
+        "ratio_median": ours.get("ratio_median"),
         "target_ratio": SINGLE_TARGET,
-        "rounds": {"ours": a, "reference": b},
-        "source": "benchmarks/run.py",
+        "source": "benchmarks/envs.py run()",
     }
 
 

@@ -28,13 +28,13 @@ import argparse
 import gc
 import json
 import os
-import platform
 import sys
 import time
 import tracemalloc
 from pathlib import Path
 
 import numpy as np
+from machine_info import describe
 
 ENV_IDS = ("HRC-Handover-v0", "HRC-Avoidance-v0", "HRC-PickHandover-v0")
 WARMUP_STEPS = 1000  # after one reset on every episode of the list
@@ -128,6 +128,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.steps < 1:
         parser.error(f"--steps must be >= 1, got {args.steps}")
+    machine = describe()
     rows = []
     for env_id in args.env:
         try:
@@ -152,12 +153,7 @@ def main(argv: list[str] | None = None) -> int:
             "command": " ".join(["python", "benchmarks/soak.py", *sys.argv[1:]])
             if argv is None
             else " ".join(["python", "benchmarks/soak.py", *argv]),
-            "machine": {
-                "python": platform.python_version(),
-                "platform": platform.platform(),
-                "cores": os.cpu_count(),
-                "load_average_at_end": os.getloadavg(),
-            },
+            "machine": {**machine, "load_average_at_end": list(os.getloadavg())},
             "limits": {
                 "warmup_steps": WARMUP_STEPS,
                 "traced_growth_bytes": TRACED_GROWTH_LIMIT,

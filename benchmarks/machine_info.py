@@ -1,0 +1,44 @@
+"""What a benchmark ran on: one description shared by every script under ``benchmarks/``.
+
+The scripts run as ``python benchmarks/<name>.py``, so this module is importable as
+``machine_info`` (the script's folder is first on ``sys.path``).
+"""
+
+from __future__ import annotations
+
+import importlib
+import os
+import platform
+from pathlib import Path
+from typing import Any
+
+LIBRARIES = ("torch", "mujoco", "gymnasium", "numpy")
+
+
+def cpu_model() -> str:
+    """The CPU's model name (``/proc/cpuinfo`` on Linux, else what ``platform`` says)."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or ""
+
+
+def describe(**extra: Any) -> dict[str, Any]:
+    """CPU, cores, Python, platform, library versions and the load average now, plus ``extra``."""
+    info: dict[str, Any] = {
+        "cpu": cpu_model(),
+        "cores": os.cpu_count(),
+        "python": platform.python_version(),
+        "platform": platform.platform(),
+    }
+    for name in LIBRARIES:
+        try:
+            info[name] = importlib.import_module(name).__version__
+        except ImportError:
+            info[name] = None
+    info["load_average_at_start"] = list(os.getloadavg()) if hasattr(os, "getloadavg") else None
+    info.update(extra)
+    return info
