@@ -10,6 +10,7 @@ from hrc_envs.plan.experiments.common import (
     smoothness,
     summarise,
     write_results,
+    write_rows,
 )
 from hrc_envs.plan.experiments.coordination import (
     AVOIDANCE_METHODS,
@@ -56,4 +57,5 @@ __all__ = [
     "smoothness",
     "summarise",
     "write_results",
+    "write_rows",
 ]

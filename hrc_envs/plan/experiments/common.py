@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import io
 import math
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
@@ -12,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from hrc_envs.eval.metrics import ldlj, neg_mean_squared_jerk, sparc, travel_distance
+from hrc_envs.plan.experiments.resume import atomic_write_text, merge_rows, tmp_path
 from hrc_envs.plan.methods import MethodConfig
 from hrc_envs.plan.success import SuccessCriteria
 from hrc_envs.plan.tasks import TaskConfig
@@ -24,6 +26,7 @@ __all__ = [
     "smoothness",
     "summarise",
     "write_results",
+    "write_rows",
 ]
 
 FPS = 20.0
@@ -39,8 +42,14 @@ class ExperimentConfig:
         criteria: success thresholds.
         progress: print one line per episode and method.
         time_budget_s: wall time (s) after which no further episode is started (None: no
-            limit). The episodes run in list order, so a run cut by the budget holds the first
-            ``k`` episodes of the same seeded list; :func:`episodes_done` counts them.
+            limit; at least one episode is always run). The episodes run in list order, so a run
+            cut by the budget holds the first ``k`` episodes of the same seeded list;
+            :func:`episodes_done` counts them.
+        prior_rows: rows of episodes done before (a resumed run, read back from its
+            ``_episodes.csv``): their episodes are not run again and their rows are part of the
+            result, in list order.
+        on_episode: called with all rows (prior and new, in list order) after each episode
+            (a checkpoint; ``hrc-envs plan`` writes the episodes CSV there).
     """
 
     task: TaskConfig = field(default_factory=TaskConfig)
@@ -48,12 +57,26 @@ class ExperimentConfig:
     criteria: SuccessCriteria = field(default_factory=SuccessCriteria)
     progress: bool = False
     time_budget_s: float | None = None
+    prior_rows: tuple[dict[str, Any], ...] = ()
+    on_episode: Callable[[list[dict[str, Any]]], None] | None = None
 
     def out_of_time(self, started: float) -> bool:
         """Whether the time budget, counted from ``started`` (``time.perf_counter()``), is spent."""
         import time
 
         return self.time_budget_s is not None and time.perf_counter() - started > self.time_budget_s
+
+    def done_episodes(self) -> set[int]:
+        """Indices of the episodes that :attr:`prior_rows` cover."""
+        return {int(row["episode"]) for row in self.prior_rows}
+
+    def combined(
+        self, new: Sequence[dict[str, Any]], episodes: Sequence[Any]
+    ) -> list[dict[str, Any]]:
+        """:attr:`prior_rows` and ``new`` rows, by episode in the order of ``episodes``."""
+        if not self.prior_rows:
+            return list(new)
+        return merge_rows(self.prior_rows, new, [ep.index for ep in episodes])
 
 
 def episodes_done(rows: Iterable[dict[str, Any]]) -> int:
@@ -161,18 +184,34 @@ def _write_csv(
     path: Path, rows: Sequence[dict[str, Any]], columns: Sequence[str] | None = None
 ) -> None:
     cols = list(columns) if columns else sorted({k for r in rows for k in r})
-    with path.open("w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=cols, extrasaction="ignore")
-        writer.writeheader()
-        for row in rows:
-            writer.writerow({k: row.get(k, "") for k in cols})
+    text = io.StringIO(newline="")
+    writer = csv.DictWriter(text, fieldnames=cols, extrasaction="ignore")
+    writer.writeheader()
+    for row in rows:
+        writer.writerow({k: row.get(k, "") for k in cols})
+    atomic_write_text(path, text.getvalue())
+
+
+def write_rows(path: str | Path, rows: Sequence[dict[str, Any]]) -> None:
+    """Write the per-episode rows (an ``_episodes.csv``) atomically, columns in first-seen order."""
+    _write_csv(Path(path), rows, list(dict.fromkeys(k for r in rows for k in r)))
 
 
 def write_results(
-    result: ExperimentResult, out_dir: str | Path, command: str, *, header: Sequence[str] = ()
+    result: ExperimentResult,
+    out_dir: str | Path,
+    command: str,
+    *,
+    header: Sequence[str] = (),
+    sections: Sequence[str] = (),
+    kept_notes: str | None = None,
 ) -> dict[str, Path]:
     """Write ``<name>.md`` (command, table, notes), ``<name>.csv`` (summary),
-    ``<name>_episodes.csv`` (rows) and ``<name>.png`` (the plot) to ``out_dir``.
+    ``<name>_episodes.csv`` (rows) and ``<name>.png`` (the plot) to ``out_dir``, each atomically
+    (a temporary file renamed into place).
+
+    ``sections``: Markdown lines after the notes (a resumed run's chunks); ``kept_notes``: a
+    hand-written section carried over from the previous ``<name>.md``, written last.
 
     Returns the written paths by kind (``markdown``, ``csv``, ``episodes``, ``plot``).
     """
@@ -190,16 +229,23 @@ def write_results(
         lines += [f"## {title}", "", markdown_table(rows, columns), ""]
     if result.notes:
         lines += [*result.notes, ""]
-    paths["markdown"].write_text("\n".join(lines))
+    lines += [*sections, ""] if sections else []
+    if kept_notes:
+        lines += [kept_notes.rstrip(), ""]
+    write_rows(paths["episodes"], result.rows)
     _write_csv(paths["csv"], result.summary, result.columns)
-    episode_cols = list(dict.fromkeys(k for r in result.rows for k in r))
-    _write_csv(paths["episodes"], result.rows, episode_cols)
+    atomic_write_text(paths["markdown"], "\n".join(lines))
     if result.plot is not None:
         import matplotlib
 
         matplotlib.use("Agg")
         paths["plot"] = out / f"{result.name}.png"
-        result.plot(result, paths["plot"])
+        tmp = tmp_path(paths["plot"])
+        try:
+            result.plot(result, tmp)
+            tmp.replace(paths["plot"])
+        finally:
+            tmp.unlink(missing_ok=True)
     return paths
 
 

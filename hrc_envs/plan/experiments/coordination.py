@@ -85,15 +85,19 @@ def _plan(
 ) -> list[dict[str, Any]]:
     """Every method on every episode; episodes outermost, so that a time budget
     (:attr:`ExperimentConfig.time_budget_s`) keeps whole episodes of every method and variant.
+    Episodes of :attr:`ExperimentConfig.prior_rows` are not run again (their rows are kept).
 
     ``variants``: ``(builder_kwargs, extra)`` pairs run in turn on each episode (the sweep's
     weights, pick-handover's configurations); default one variant of ``builder_kwargs``/``extra``.
     """
     model = planning_predictor(predictor, config.task.dtype)
     runs = variants if variants is not None else [(builder_kwargs or {}, extra or {})]
-    rows = []
+    rows: list[dict[str, Any]] = []
+    done = config.done_episodes()
     started_all = time.perf_counter()
     for episode in episodes:
+        if episode.index in done:
+            continue
         if rows and config.out_of_time(started_all):
             break
         for kwargs, more in runs:
@@ -113,7 +117,9 @@ def _plan(
                         f"({result.status}, {result.iterations} it, {row['solve_time_s']:.2f} s)",
                         flush=True,
                     )
-    return rows
+        if config.on_episode is not None:
+            config.on_episode(config.combined(rows, episodes))
+    return config.combined(rows, episodes)
 
 
 class _PerVariant:

@@ -89,10 +89,13 @@ def _run(
     methods: Sequence[str],
     config: ExperimentConfig,
 ) -> list[dict[str, Any]]:
-    rows = []
+    rows: list[dict[str, Any]] = []
     models = {label: planning_predictor(p, config.task.dtype) for label, p in predictors.items()}
+    done = config.done_episodes()
     started_all = time.perf_counter()
     for episode in episodes:  # episodes outermost: a time budget keeps whole episodes
+        if episode.index in done:  # a resumed run: kept from ExperimentConfig.prior_rows
+            continue
         if rows and config.out_of_time(started_all):
             break
         for label, model in models.items():
@@ -121,9 +124,12 @@ def _run(
                 if config.progress:
                     print(
                         f"{name} {label} {method} episode {episode.index}: {result.status}, "
-                        f"{result.iterations} it, {row['solve_time_s']:.2f} s"
+                        f"{result.iterations} it, {row['solve_time_s']:.2f} s",
+                        flush=True,
                     )
-    return rows
+        if config.on_episode is not None:
+            config.on_episode(config.combined(rows, episodes))
+    return config.combined(rows, episodes)
 
 
 def run_goal(
