@@ -5,7 +5,9 @@ fast as ``gymnasium.make("Humanoid-v5")`` stepped with random actions in the sam
 
 Every env is made with default kwargs and stepped with random actions (drawn from its action space,
 seeded, before the timed block), reset when an episode ends (the resets are timed too: a rollout
-pays for them). Timed blocks interleave the envs (A B C H A B C H ...) so that load from other
+pays for them). Before timing, each HRC env is reset once to every episode of its list: the first
+reset of a (chair layout, participant) pair compiles that world's scene, a one-off cost of a
+process that is reported separately (``first_reset_ms``), not mixed into the stepping rate. Timed blocks interleave the envs (A B C H A B C H ...) so that load from other
 processes hits all of them alike; each env's rate is its fastest block (the least disturbed, as
 ``timeit`` advises) and the median is reported next to it. The clock is the thread's CPU time by
 default (``time.thread_time``: other processes on a shared machine do not inflate it; MuJoCo and the
@@ -23,7 +25,9 @@ JSON written by ``--out`` (and returned by :func:`run`):
   (the reference env id), ``target_ratio`` (0.5);
 - ``results``: one entry per env id with ``steps_per_s`` (fastest block), ``steps_per_s_median``,
   ``ms_per_step`` (fastest), ``ratio`` (``steps_per_s`` / the reference's, both fastest blocks),
-  ``ratio_median`` (the medians' ratio), ``resets`` (episode ends met while timing);
+  ``ratio_median`` (the medians' ratio), ``resets`` (episode ends met while timing),
+  ``first_reset_ms`` (mean wall ms of the warm-up's first reset to each episode of the list,
+  world compiles included; NaN for the reference);
 - ``profile`` (only with ``--profile``): per HRC env id, the cProfile table as text.
 """
 
@@ -65,10 +69,24 @@ class _Runner:
         import hrc_envs  # noqa: F401  (registers the HRC ids)
 
         self.env_id = env_id
+        self.seed = seed
         self.env = gym.make(env_id)
         self.env.action_space.seed(seed)
         self.env.reset(seed=seed)
         self.resets = 0
+
+    def visit_every_episode(self) -> float:
+        """Reset once to each episode of the env's list (an HRC env builds one world per chair
+        layout and participant on first use); returns the mean seconds of those first resets."""
+        episodes = getattr(self.env.unwrapped, "episodes", None)
+        if episodes is None:  # the reference env
+            return float("nan")
+        t0 = time.perf_counter()
+        for i in range(len(episodes)):
+            self.env.reset(options={"episode": i})
+        elapsed = (time.perf_counter() - t0) / len(episodes)
+        self.env.reset(seed=self.seed)
+        return elapsed
 
     def actions(self, steps: int) -> list[np.ndarray]:
         return [self.env.action_space.sample() for _ in range(steps)]
@@ -130,7 +148,9 @@ def run(
     torch.set_num_threads(1)  # the human controllers use 1 thread anyway; fair to the reference
     ids = [*env_ids, REFERENCE]
     runners = {env_id: _Runner(env_id, seed) for env_id in ids}
-    for r in runners.values():  # warm up: first steps compile worlds, fill caches
+    first_resets: dict[str, float] = {}
+    for env_id, r in runners.items():  # warm up: compile every world of the list, fill caches
+        first_resets[env_id] = r.visit_every_episode()
         r.block(r.actions(min(steps, 50)), timer)
         r.resets = 0
     times: dict[str, list[float]] = {env_id: [] for env_id in ids}
@@ -151,6 +171,7 @@ def run(
             "ratio": best / ref_best,
             "ratio_median": median / ref_median,
             "resets": runners[env_id].resets,
+            "first_reset_ms": 1e3 * first_resets[env_id],
         }
     for r in runners.values():
         r.env.close()

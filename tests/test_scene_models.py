@@ -120,3 +120,30 @@ def test_unknown_layout_and_bad_pose_raise_clear_errors():
         compose_scene("kitchen_party")
     with pytest.raises(InvalidInputError, match="robot_pose"):
         compose_scene(robot_pose=(0.0, float("nan"), 0.0))
+
+
+def test_fixed_pepper_joints_are_welded_at_the_home_pose():
+    from hrc_envs.envs.world import UNTASKED_JOINTS
+
+    full = compose_scene("apart")
+    welded = compose_scene("apart", robot_fixed_joints=UNTASKED_JOINTS)
+    a, b = full.home_data(), welded.home_data()
+    fm, wm = full.model, welded.model
+    assert wm.nv == fm.nv - len(UNTASKED_JOINTS)
+    assert wm.nu < fm.nu
+    for name in UNTASKED_JOINTS:
+        with pytest.raises(KeyError):
+            wm.joint(ROBOT_PREFIX + name)
+    # every body and site where it was at home, including the welded left arm (home angles != 0)
+    for i in range(fm.nbody):
+        j = wm.body(fm.body(i).name).id
+        np.testing.assert_allclose(b.xpos[j], a.xpos[i], atol=1e-12)
+        np.testing.assert_allclose(b.xmat[j], a.xmat[i], atol=1e-12)
+    for i in range(fm.nsite):
+        j = wm.site(fm.site(i).name).id
+        np.testing.assert_allclose(b.site_xpos[j], a.site_xpos[i], atol=1e-12)
+
+
+def test_unknown_fixed_pepper_joint_names_the_valid_ones():
+    with pytest.raises(UnknownNameError, match="LShoulderPitch"):
+        compose_scene("apart", robot_fixed_joints=("LeftKnee",))

@@ -66,6 +66,7 @@ __all__ = [
     "CONTROL_DT",
     "HOLDERS",
     "SUBSTEPS",
+    "UNTASKED_JOINTS",
     "ObjectEvents",
     "World",
     "compiled_scene",
@@ -77,6 +78,22 @@ CONTROL_DT = 0.05
 """Control period (s): 20 Hz, the project's frame rate."""
 HOLDERS: tuple[str, ...] = ("human", "robot")
 """Who can hold the tracked object (``None`` = nobody: resting, falling or dropped)."""
+
+UNTASKED_JOINTS: tuple[str, ...] = (
+    "KneePitch",
+    "HipPitch",
+    "HipRoll",
+    "HeadYaw",
+    "HeadPitch",
+    "LShoulderPitch",
+    "LShoulderRoll",
+    "LElbowYaw",
+    "LElbowRoll",
+    "LWristYaw",
+    "LHand",
+)
+"""Pepper's joints no task moves (legs, head, left arm): welded at the ``home`` pose in the
+world's model, which makes a physics step about a fifth cheaper than simulating them held there."""
 
 ROBOT_PALM_SITE = ROBOT_PREFIX + "r_palm"
 HUMAN_PALM_SITE = HUMAN_PREFIX + "rPalm"
@@ -105,7 +122,9 @@ def _offsets_key(offsets: np.ndarray | None) -> tuple[float, ...]:
 
 @functools.lru_cache(maxsize=32)
 def _compiled(layout: str, key: tuple[float, ...]) -> Scene:
-    return compose_scene(layout, human_offsets=np.array(key).reshape(21, 3))
+    return compose_scene(
+        layout, human_offsets=np.array(key).reshape(21, 3), robot_fixed_joints=UNTASKED_JOINTS
+    )
 
 
 def compiled_scene(layout: str, offsets: np.ndarray | None = None) -> Scene:
