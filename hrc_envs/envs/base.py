@@ -280,11 +280,18 @@ class HRCEnv(gym.Env[np.ndarray | dict[str, np.ndarray], np.ndarray]):
             )
         self._obs = np.zeros(self.OBSERVATION_SIZE)  # float64 work buffer, returned as float32
         self._views = {name: self._obs[sl] for name, sl in self.OBSERVATION_LAYOUT.items()}
-        self._keypoint_view = self._views["human_keypoints"].reshape(len(HUMAN_KEYPOINTS), 3)
-        self._keypoint_velocity_view = self._views["human_keypoint_velocities"].reshape(
-            len(HUMAN_KEYPOINTS), 3
-        )
-        self._turn = np.empty((2, 2))
+        k = len(HUMAN_KEYPOINTS)
+        # the avatar's keypoints (rows :k) and their velocities (rows k:), world frame, and their
+        # robot-frame copy inside the observation (the two fields are adjacent)
+        self._human_points = np.zeros((2 * k, 3))
+        self._keypoints = self._human_points[:k]
+        self._keypoint_velocity = self._human_points[k:]
+        start = self.OBSERVATION_LAYOUT["human_keypoints"].start
+        assert self.OBSERVATION_LAYOUT["human_keypoint_velocities"].start == start + 3 * k
+        self._human_points_view = self._obs[start : start + 6 * k].reshape(2 * k, 3)
+        self._prefix = self.OBSERVATION_LAYOUT["obstacle"].stop  # robot_xy ... obstacle
+        assert self.OBSERVATION_LAYOUT["robot_xy"].start == 0 and self._prefix == 23
+        self._rotation = np.eye(3)  # row vectors times this: world -> robot axes
         self._goal_step = -1
         self._goal = np.zeros(6)
         self._worlds: OrderedDict[tuple, World] = OrderedDict()
@@ -447,9 +454,9 @@ class HRCEnv(gym.Env[np.ndarray | dict[str, np.ndarray], np.ndarray]):
             anchored=picks,
             human_velocity=(history[-1] - history[-2]) / self.dt,
         )
-        self._keypoints = world.data.site_xpos[self._keypoint_sites].copy()
+        self._keypoints[:] = world.data.site_xpos[self._keypoint_sites]
         previous = world.site_positions_for(history[-2], self._keypoint_sites)
-        self._keypoint_velocity = (self._keypoints - previous) / self.dt
+        self._keypoint_velocity[:] = (self._keypoints - previous) / self.dt
         self._human.reset(episode, self.horizon)
         self._reset_task(episode)
         self._forecast, self._forecast_step = None, -1
@@ -569,7 +576,9 @@ class HRCEnv(gym.Env[np.ndarray | dict[str, np.ndarray], np.ndarray]):
         """Fill the handover fields: palm offset and its velocity in the robot frame, who holds."""
         assert self.world is not None
         sites = self.world.data.site_xpos
-        dx, dy, dz = sites[self.world.human_palm_site] - sites[self.world.robot_palm_site]
+        hx, hy, hz = sites[self.world.human_palm_site].tolist()
+        rx, ry, rz = sites[self.world.robot_palm_site].tolist()
+        dx, dy, dz = hx - rx, hy - ry, hz - rz
         views["palm_offset"][:] = (c * dx + s * dy, -s * dx + c * dy, dz)
         px, py, pz = self._prev_offset
         vx, vy, vz = (dx - px) / self.dt, (dy - py) / self.dt, (dz - pz) / self.dt
@@ -623,28 +632,25 @@ class HRCEnv(gym.Env[np.ndarray | dict[str, np.ndarray], np.ndarray]):
     def _observation(self) -> np.ndarray | dict[str, np.ndarray]:
         assert self.world is not None
         world, views = self.world, self._views
-        data = world.data
-        state = world.robot_state()
-        x, y, yaw = float(state[0]), float(state[1]), float(state[2])
+        # plain floats and one write per block: these vectors are too short for numpy to pay
+        state = world.robot_state().tolist()
+        x, y, yaw = state[0], state[1], state[2]
         c, s = math.cos(yaw), math.sin(yaw)
-        views["robot_xy"][:] = (x, y)
-        views["robot_heading"][:] = (c, s)
-        views["robot_arm"][:] = state[3:]
-        velocity = world.robot_velocity()
-        views["robot_velocity"][:] = velocity[:3]
-        views["robot_arm_velocity"][:] = velocity[3:]
-        px, py, pz = data.site_xpos[world.robot_palm_site]
-        views["robot_palm"][:] = (c * (px - x) + s * (py - y), -s * (px - x) + c * (py - y), pz)
+        px, py, pz = world.data.site_xpos[world.robot_palm_site].tolist()
+        px, py = px - x, py - y
         dist, dx, dy = self._obstacles(x, y)
-        views["obstacle"][:] = (dist, c * dx + s * dy, -s * dx + c * dy)
-        turn = self._turn
-        turn[0, 0] = turn[1, 1] = c
-        turn[0, 1], turn[1, 0] = -s, s  # row vectors times this: world -> robot axes
-        points, velocities = self._keypoints, self._keypoint_velocity
-        self._keypoint_view[:, :2] = (points[:, :2] - (x, y)) @ turn
-        self._keypoint_view[:, 2] = points[:, 2]
-        self._keypoint_velocity_view[:, :2] = velocities[:, :2] @ turn
-        self._keypoint_velocity_view[:, 2] = velocities[:, 2]
+        self._obs[: self._prefix] = [
+            x, y, c, s, *state[3:],  # robot_xy, robot_heading, robot_arm
+            *world.robot_velocity().tolist(),  # robot_velocity, robot_arm_velocity
+            c * px + s * py, -s * px + c * py, pz,  # robot_palm
+            dist, c * dx + s * dy, -s * dx + c * dy,  # obstacle
+        ]  # fmt: skip
+        rotation = self._rotation
+        rotation[0, 0] = rotation[1, 1] = c
+        rotation[0, 1], rotation[1, 0] = -s, s
+        points = self._human_points_view  # keypoints and velocities turned into robot axes,
+        np.matmul(self._human_points, rotation, out=points)
+        points[: len(HUMAN_KEYPOINTS), :2] -= (c * x + s * y, -s * x + c * y)  # then moved
         hx, hy = self._human_heading()
         views["human_heading"][:] = (c * hx + s * hy, -s * hx + c * hy)
         self._task_observation(views, x, y, c, s)

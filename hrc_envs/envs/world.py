@@ -377,13 +377,11 @@ class World:
         """``[8]``: forward speed (m/s), lateral speed (m/s), yaw rate (rad/s), five arm joint
         velocities (rad/s), the base speeds in the robot's heading frame."""
         qvel = self.data.qvel[self._robot_dof]
-        yaw = self.data.qpos[self._yaw_adr]
-        c, s = np.cos(yaw), np.sin(yaw)
-        out = np.empty(ROBOT_STATE_DIM)
-        out[0] = c * qvel[0] + s * qvel[1]
-        out[1] = -s * qvel[0] + c * qvel[1]
-        out[2:] = qvel[2:]
-        return out
+        yaw = float(self.data.qpos[self._yaw_adr])
+        c, s = math.cos(yaw), math.sin(yaw)
+        vx, vy = float(qvel[0]), float(qvel[1])
+        qvel[0], qvel[1] = c * vx + s * vy, -s * vx + c * vy  # qvel is a fresh copy
+        return qvel
 
     def robot_palm(self) -> np.ndarray:
         """World position ``[3]`` (m) of Pepper's right palm (a copy)."""
