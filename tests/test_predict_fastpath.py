@@ -22,19 +22,20 @@ def _close(a: torch.Tensor, b: torch.Tensor, rel: float = REL) -> bool:
     return bool((a - b).abs().max() <= rel * b.abs().max())
 
 
+@pytest.mark.parametrize("batch", [1, 3])  # 1: the NumPy kernel, 3: the torch kernel
 @pytest.mark.parametrize(
     ("arch", "layers"),
     [("basic", 2), ("residual", 1), ("pvred", 1), ("pvred", 2), ("goal_pvred", 2)],
 )
 def test_kernel_with_controls_and_goal_matches_the_autograd_path_for_every_placement(
-    arch: str, layers: int
+    arch: str, layers: int, batch: int
 ) -> None:
-    history, goal = _history(3), _goal(3)
+    history, goal = _history(batch), _goal(batch)
     gen = torch.Generator().manual_seed(3)
     for placement in _placements_for(arch):
         model = _model(arch, hidden=13, layers=layers, controls=placement)
         g = goal if model.takes_goal else None
-        u = 0.02 * torch.randn(3, 7, model.controls_dim, generator=gen)
+        u = 0.02 * torch.randn(batch, 7, model.controls_dim, generator=gen)
         with torch.inference_mode():
             fast = model.rollout_6d(history, 7, u, g)
         slow = model.rollout_6d(history, 7, u, g)
@@ -46,20 +47,26 @@ def test_kernel_with_controls_and_goal_matches_the_autograd_path_for_every_place
         assert not _close(fast, plain, 1e-4), placement
 
 
-def test_kernel_follows_a_time_varying_goal_like_the_autograd_path() -> None:
+@pytest.mark.parametrize("batch", [1, 2])
+def test_kernel_follows_a_time_varying_goal_like_the_autograd_path(batch: int) -> None:
     model = _model("goal_pvred", hidden=13)
-    goals = 0.5 * torch.randn(2, 6, 6, generator=torch.Generator().manual_seed(4))
+    goals = 0.5 * torch.randn(batch, 6, 6, generator=torch.Generator().manual_seed(4))
     with torch.inference_mode():
-        fast = model.rollout(_history(2), 6, goal=goals)
-    assert _close(fast, model.rollout(_history(2), 6, goal=goals).detach())
+        fast = model.rollout_6d(_history(batch), 6, goal=goals)
+        fixed = model.rollout_6d(_history(batch), 6, goal=goals[:, 0])
+    assert _close(fast, model.rollout_6d(_history(batch), 6, goal=goals).detach())
+    assert not _close(fast, fixed, 1e-4)  # the goal of every step is read
 
 
-def test_frozen_weights_with_grad_enabled_take_the_kernel_and_tracked_controls_do_not() -> None:
+@pytest.mark.parametrize("batch", [1, 2])
+def test_frozen_weights_with_grad_enabled_take_the_kernel_and_tracked_controls_do_not(
+    batch: int,
+) -> None:
     model = _model("pvred", hidden=13).requires_grad_(False)
-    history = _history(2)
+    history = _history(batch)
     out = model.rollout(history, 5)  # nothing requires grad: the kernel, no graph
     assert not out.requires_grad
-    u = torch.zeros(2, 5, model.controls_dim, requires_grad=True)
+    u = torch.zeros(batch, 5, model.controls_dim, requires_grad=True)
     tracked = model.rollout(history, 5, u)
     assert tracked.requires_grad  # the planner's path: differentiable in the controls
     tracked.sum().backward()
@@ -67,14 +74,17 @@ def test_frozen_weights_with_grad_enabled_take_the_kernel_and_tracked_controls_d
     assert _close(out, tracked.detach())
 
 
-def test_reused_kernel_buffers_give_the_same_rollout_and_see_weight_changes() -> None:
+@pytest.mark.parametrize("batch", [1, 2])
+def test_reused_kernel_buffers_give_the_same_rollout_and_see_weight_changes(batch: int) -> None:
     model = _model("pvred", hidden=13)
-    history = _history(2)
+    history = _history(batch)
     with torch.inference_mode():
         first = model.rollout(history, 6)
-        other = model.rollout(_history(2, seed=5), 6)  # same buffers, other history
+        other = model.rollout(_history(batch, seed=5), 6)  # same buffers, other history
+        longer = model.rollout(history, 9)  # another horizon, then the first one again
         again = model.rollout(history, 6)
     assert torch.equal(first, again)
+    assert torch.equal(longer[:, :6], first)
     assert not torch.equal(first, other)
     with torch.no_grad():
         model.fused_weight[-1].mul_(1.5)  # an in-place change (as an optimiser step)
@@ -116,13 +126,20 @@ def test_stepper_follows_encode_and_step(arch: str) -> None:
             _, state = model.step(state, None, g)
         frame = torch.from_numpy(stepper._x[stepper._kernel.k].copy())[None]
         assert _close(frame, state.frame)
-        world = frame.double()
-        if state.heading is not None:
-            world = from_heading_frame(
-                world, type(state.heading)(*(t.double() for t in state.heading))
-            )
-        expected = pose6d_to_state(world)[0].numpy()
+        expected = _expected_state(frame, _stepper_heading(stepper, state.heading))
         assert np.allclose(out, expected, rtol=0, atol=1e-9)
+
+
+def _stepper_heading(stepper, heading):
+    """The single stepper's heading frame (float64, from its own float32 history conversion) as a
+    HeadingFrame, after checking it against the autograd path's to float32 rounding."""
+    if heading is None:
+        assert stepper._frame == (0.0, 0.0, 1.0, 0.0)
+        return None
+    ours = [torch.tensor([v], dtype=torch.float64) for v in stepper._frame]
+    for a, b in zip(ours, heading, strict=True):
+        assert abs(float(a) - float(b)) <= 4e-7 * max(1.0, abs(float(b)))
+    return type(heading)(*ours)
 
 
 def test_numpy_6d_to_euler_equals_the_torch_conversion_in_float64() -> None:

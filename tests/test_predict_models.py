@@ -145,13 +145,16 @@ def test_controlled_rollout_equals_repeated_step_exactly_for_every_placement(arc
 
 
 @pytest.mark.parametrize("arch", RECURRENT)
-@pytest.mark.parametrize("grad", [False, True])
-def test_zero_controls_reproduce_the_uncontrolled_rollout_exactly(arch: str, grad: bool) -> None:
-    history = _history(2)
+@pytest.mark.parametrize(("grad", "batch"), [(False, 1), (False, 2), (True, 2)])
+def test_zero_controls_reproduce_the_uncontrolled_rollout_exactly(
+    arch: str, grad: bool, batch: int
+) -> None:
+    """Autograd (grad), the torch inference kernel (batch 2) and the NumPy one (batch 1)."""
+    history = _history(batch)
     for placement in _placements_for(arch):
         model = _model(arch, hidden=13, layers=2, controls=placement)
-        g = _goal_for(model)
-        zeros = torch.zeros(2, 8, model.controls_dim)
+        g = _goal_for(model, batch)
+        zeros = torch.zeros(batch, 8, model.controls_dim)
         with torch.set_grad_enabled(grad):
             plain = model.rollout(history, 8, goal=g)
             zero = model.rollout(history, 8, zeros, goal=g)
@@ -160,15 +163,16 @@ def test_zero_controls_reproduce_the_uncontrolled_rollout_exactly(arch: str, gra
 
 @pytest.mark.parametrize("arch", ["basic", "residual", "pvred"])
 @pytest.mark.parametrize("layers", [1, 3])
+@pytest.mark.parametrize("batch", [1, 3])
 def test_inference_fast_path_matches_the_autograd_path_to_float32_rounding(
-    arch: str, layers: int
+    arch: str, layers: int, batch: int
 ) -> None:
     """Not bit for bit since the inference kernel sums the biases inside its matrix products:
     within 1e-6 of the largest value (float32 rounding over 11 recurrent steps), compared on the
     internal 129-vectors (the Euler conversion amplifies rounding for far from orthonormal raw
     6-D outputs of a random model)."""
     model = _model(arch, hidden=13, layers=layers)
-    history = _history(3)
+    history = _history(batch)
     with torch.inference_mode():
         fast = model.rollout_6d(history, 11)
     slow = model.rollout_6d(history, 11)  # parameters require grad: the step-by-step path

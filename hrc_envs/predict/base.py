@@ -18,6 +18,7 @@ from __future__ import annotations
 import abc
 from typing import Any
 
+import numpy as np
 import torch
 from torch import Tensor, nn
 
@@ -29,6 +30,14 @@ __all__ = ["GOAL_DIM", "MotionPredictor"]
 
 GOAL_DIM = 6
 """Size of a goal: right-palm target (x, y, z) then base target (x, y, z), world frame, m."""
+
+
+def _all_finite(t: Tensor) -> bool:
+    """Whether every value of ``t`` is finite (NumPy for CPU float32/64: several times cheaper
+    than torch's reduction on the small tensors of one rollout)."""
+    if t.device.type == "cpu" and t.dtype in (torch.float32, torch.float64):
+        return bool(np.isfinite(t.detach().numpy()).all())
+    return bool(torch.isfinite(t).all())
 
 
 class MotionPredictor(nn.Module, abc.ABC):
@@ -178,7 +187,7 @@ class MotionPredictor(nn.Module, abc.ABC):
                 f"{name}: history is {history.dtype} but the model's weights are {dtype}; convert "
                 f"one of them (history.to({dtype}) or model.to({history.dtype}))"
             )
-        if not bool(torch.isfinite(history).all()):
+        if not _all_finite(history):
             bad = (~torch.isfinite(history)).reshape(-1, STATE_DIM).any(0).nonzero().flatten()
             names = [STATE_NAMES[int(i)] for i in bad[:5]]
             raise InvalidInputError(f"{name}: history has NaN/inf values in columns {names}")
@@ -208,7 +217,7 @@ class MotionPredictor(nn.Module, abc.ABC):
             raise InvalidInputError(
                 f"{name}: controls are {controls.dtype} but the model's weights are {dtype}"
             )
-        if not bool(torch.isfinite(controls).all()):
+        if not _all_finite(controls):
             raise InvalidInputError(f"{name}: controls have NaN/inf values")
         return controls
 
@@ -238,7 +247,7 @@ class MotionPredictor(nn.Module, abc.ABC):
         dtype = self._param_dtype()
         if dtype is not None and goal.dtype != dtype:
             raise InvalidInputError(f"{name}: goal is {goal.dtype} but the weights are {dtype}")
-        if not bool(torch.isfinite(goal).all()):
+        if not _all_finite(goal):
             raise InvalidInputError(f"{name}: goal has NaN/inf values")
         return goal
 

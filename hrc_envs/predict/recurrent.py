@@ -54,10 +54,20 @@ import torch.nn.functional as F
 from torch import Tensor, nn
 
 from hrc_envs.errors import InvalidInputError
-from hrc_envs.kinematics.human import STATE_DIM
+from hrc_envs.kinematics.human import JOINT_NAMES, STATE_DIM
 from hrc_envs.predict.base import GOAL_DIM, MotionPredictor
 from hrc_envs.predict.config import PredictorConfig
 from hrc_envs.predict.controls import PLACEMENTS, ControlPlacement
+from hrc_envs.predict.cpu_kernel import (
+    IDENTITY,
+    Frame,
+    NumpyKernel,
+    NumpyWeights,
+    poses_to_states,
+    prepare_history,
+    relative_goal_features_into,
+    rotation_6d_to_euler_into,
+)
 from hrc_envs.predict.goal import goal_to_frame, relative_goal_features
 from hrc_envs.predict.representation import (
     POSE6D_DIM,
@@ -380,9 +390,10 @@ class InferenceStepper:
 
     Made by :meth:`RecurrentPredictor.inference_stepper`. Equal to :meth:`~RecurrentPredictor.
     encode` followed by :meth:`~RecurrentPredictor.step` with the same goals, to float rounding
-    (tested to 1e-6): the GRU runs on :class:`_Kernel`, the goal features and the conversion back
-    to a MoGaze state are computed in float64 NumPy from the float32 frame, which is where the
-    last bits differ (the network itself only ever sees its own float32 state).
+    (tested to 1e-6): the GRU runs on :class:`~hrc_envs.predict.cpu_kernel.NumpyKernel` (NumPy,
+    one history), the goal features and the conversion back to a MoGaze state are computed in
+    float64 from the network's frame, which is where the last bits differ (the network itself
+    only ever sees its own state, in the model's dtype).
     """
 
     def __init__(self, model: RecurrentPredictor, history: Tensor) -> None:
@@ -390,18 +401,21 @@ class InferenceStepper:
             raise InvalidInputError(
                 f"an inference stepper takes one history [1, k, 66], got {list(history.shape)}"
             )
+        if history.device.type != "cpu":
+            raise InvalidInputError(
+                f"an inference stepper runs on the CPU; got a history on {history.device}"
+            )
         self.takes_goal = model.takes_goal
-        with torch.inference_mode(False), torch.no_grad():  # see _Kernel
-            inputs, frame, velocity, heading = model._prepare(history.detach())
-            kernel = _Kernel(model, 1, frame.dtype, frame.device)
-            self._kernel = kernel.start(inputs, frame, velocity)
-        if heading is None:
-            self._frame = (0.0, 0.0, 1.0, 0.0)
-        else:
-            self._frame = tuple(float(t[0]) for t in heading)
-        self._x = [x[0].numpy() for x in kernel.x]
-        self._g = [g[0].numpy() for g in kernel.goal]
+        self._kernel = kernel = model._numpy_kernel(history.dtype)
+        inputs, frame, velocity, self._frame = model._prepare_one(history)
+        kernel.start(inputs, frame, velocity)
+        self._x = kernel.x
+        self._g = kernel.goal
         self._state = np.empty(STATE_DIM)
+        self._d6 = np.empty((6, 1, len(JOINT_NAMES)))
+        # [3, 1, J] view of the state's Euler angles
+        self._angles = self._state[3:].reshape(1, -1, 3).transpose(2, 0, 1)
+        assert np.shares_memory(self._angles, self._state)
 
     def step(self, goal: np.ndarray | None = None) -> np.ndarray:
         """The next state ``[66]`` (float64, m and rad; a buffer overwritten by the next call);
@@ -410,40 +424,25 @@ class InferenceStepper:
         if self.takes_goal:
             if goal is None:
                 raise InvalidInputError("a goal-conditioned predictor needs a goal [6] every step")
-            self._goal_features(np.asarray(goal, dtype=np.float64), self._x[kernel.k])
+            g = np.asarray(goal, dtype=np.float64)
+            if g.shape != (GOAL_DIM,) or not np.isfinite(g).all():
+                raise InvalidInputError(f"goal must be a finite [{GOAL_DIM}] array, got {goal!r}")
+            k = kernel.k
+            relative_goal_features_into(g, self._x[k], self._frame, self._g[k])
         elif goal is not None:
             raise InvalidInputError("this predictor takes no goal; pass goal=None")
         kernel.step()
         return self._to_state(self._x[kernel.k])
 
-    def _goal_features(self, goal: np.ndarray, x: np.ndarray) -> None:
-        """:func:`~hrc_envs.predict.goal.relative_goal_features` of the goal in the model frame."""
-        if goal.shape != (GOAL_DIM,) or not np.isfinite(goal).all():
-            raise InvalidInputError(f"goal must be a finite [{GOAL_DIM}] array, got {goal!r}")
-        ox, oy, cos, sin = self._frame
-        px, py, pz, bx, by, bz = goal.tolist()
-        x0, y0, z0, ax, ay = x[:5].tolist()
-        # world -> model frame (goal_to_frame), then relative to the current base
-        gx = [cos * (px - ox) + sin * (py - oy), cos * (bx - ox) + sin * (by - oy)]
-        gy = [cos * (py - oy) - sin * (px - ox), cos * (by - oy) - sin * (bx - ox)]
-        inv = 1.0 / math.sqrt(ax * ax + ay * ay + 1e-12)
-        c, s = ax * inv, ay * inv
-        feats = self._g[self._kernel.k]
-        for i, gz in enumerate((pz, bz)):
-            dx, dy = gx[i] - x0, gy[i] - y0
-            feats[3 * i] = c * dx + s * dy
-            feats[3 * i + 1] = c * dy - s * dx
-            feats[3 * i + 2] = gz - z0
-
     def _to_state(self, x: np.ndarray) -> np.ndarray:
         """A model-frame internal pose ``[129]`` to the world MoGaze state (float64)."""
         ox, oy, cos, sin = self._frame
-        v = x.astype(np.float64)
-        out = self._state
+        out, d6 = self._state, self._d6
         # base position and the base rotation's two columns, back to the world frame
-        px, py, pz, ax, ay, az, bx, by, bz = v[:9].tolist()
+        px, py, pz, ax, ay, az, bx, by, bz = x[:9].tolist()
         out[:3] = (cos * px - sin * py + ox, sin * px + cos * py + oy, pz)
-        v[3:9] = (
+        d6[:, 0] = x[3:].reshape(-1, 6).T
+        d6[:, 0, 0] = (
             cos * ax - sin * ay,
             sin * ax + cos * ay,
             az,
@@ -451,8 +450,7 @@ class InferenceStepper:
             sin * bx + cos * by,
             bz,
         )
-        angles = out[3:].reshape(-1, 3)  # a view: out is contiguous
-        _rotation_6d_to_euler_into(v[3:].reshape(-1, 6).T, angles.T)
+        rotation_6d_to_euler_into(d6, self._angles)
         return out
 
 
@@ -598,49 +596,8 @@ class BatchInferenceStepper:
             cx, cy = v[:, col].copy(), v[:, col + 1]
             v[:, col] = cos * cx - sin * cy
             v[:, col + 1] = sin * cx + cos * cy
-        _rotation_6d_to_euler_into(self._d6, self._angles)
+        rotation_6d_to_euler_into(self._d6, self._angles)
         return out
-
-
-def _poses_to_states_numpy(
-    poses: np.ndarray, frame: tuple[float, float, float, float]
-) -> np.ndarray:
-    """Model-frame internal poses ``[T, 129]`` to world MoGaze states ``[T, 66]`` (float64).
-
-    ``frame``: the heading frame's (x, y, cos, sin) (identity ``(0, 0, 1, 0)`` for models
-    without one); as :func:`from_heading_frame` then :func:`pose6d_to_state`, in float64.
-    """
-    ox, oy, cos, sin = frame
-    v = poses.astype(np.float64)
-    steps = v.shape[0]
-    out = np.empty((steps, STATE_DIM))
-    if (cos, sin) != (1.0, 0.0) or (ox, oy) != (0.0, 0.0):
-        bx, by = v[:, 0:9:3].copy(), v[:, 1:9:3]  # base position, base 6-D columns
-        v[:, 0:9:3] = cos * bx - sin * by
-        v[:, 1:9:3] = sin * bx + cos * by
-        v[:, 0] += ox
-        v[:, 1] += oy
-    out[:, :3] = v[:, :3]
-    angles = np.empty((steps * (STATE_DIM - 3) // 3, 3))
-    _rotation_6d_to_euler_into(v[:, 3:].reshape(-1, 6).T, angles.T)
-    out[:, 3:] = angles.reshape(steps, -1)
-    return out
-
-
-def _rotation_6d_to_euler_into(d6: np.ndarray, out: np.ndarray) -> None:
-    """:func:`rotation_6d_to_euler_numpy` on ``d6 [6, N]`` into ``out [3, N]`` (float64)."""
-    x1, y1, z1, x2, y2, z2 = d6
-    n1 = np.sqrt(x1 * x1 + y1 * y1 + z1 * z1)
-    np.maximum(n1, 1e-12, out=n1)
-    x1, y1, z1 = x1 / n1, y1 / n1, z1 / n1
-    dot = x1 * x2 + y1 * y2 + z1 * z2
-    x2, y2, z2 = x2 - dot * x1, y2 - dot * y1, z2 - dot * z1
-    n2 = np.sqrt(x2 * x2 + y2 * y2 + z2 * z2)
-    np.maximum(n2, 1e-12, out=n2)
-    x2, y2, z2 = x2 / n2, y2 / n2, z2 / n2
-    np.arctan2(x1 * z2 - z1 * x2, x1 * y2 - y1 * x2, out=out[0])  # atan2(-R12, R22)
-    np.arcsin(np.clip(y1 * z2 - z1 * y2, -1.0, 1.0), out=out[1])  # asin(R02)
-    np.arctan2(-x2, x1, out=out[2])  # atan2(-R01, R00)
 
 
 def rotation_6d_to_euler_numpy(d6: np.ndarray) -> np.ndarray:
@@ -649,9 +606,34 @@ def rotation_6d_to_euler_numpy(d6: np.ndarray) -> np.ndarray:
     The NumPy twin of :func:`hrc_envs.predict.representation.pose6d_to_state`'s conversion
     (Gram-Schmidt, then ``b = asin(R02)``, ``a = atan2(-R12, R22)``, ``c = atan2(-R01, R00)``).
     """
-    d6 = np.asarray(d6, dtype=np.float64)
-    out = np.empty((d6.shape[0], 3))
-    _rotation_6d_to_euler_into(d6.T, out.T)
+    d6 = np.ascontiguousarray(np.asarray(d6, dtype=np.float64).T)
+    out = np.empty((d6.shape[1], 3))
+    rotation_6d_to_euler_into(d6, out.T)
+    return out
+
+
+_NUMPY_DTYPES = (torch.float32, torch.float64)
+_TORCH_DTYPE = {np.dtype(np.float32): torch.float32, np.dtype(np.float64): torch.float64}
+
+
+def _states_numpy(poses: np.ndarray, frame: Frame) -> np.ndarray:
+    """Model-frame poses ``[T, 129]`` to world MoGaze states, converted in float64 and cast
+    back to the poses' dtype."""
+    return poses_to_states(poses, frame).astype(poses.dtype)
+
+
+def _world_numpy(poses: np.ndarray, frame: Frame) -> np.ndarray:
+    """Model-frame poses ``[T, 129]`` to the world (:func:`from_heading_frame`): a new array of
+    the same dtype."""
+    out = poses.copy()
+    if frame == IDENTITY:
+        return out
+    ox, oy, cos, sin = frame
+    x, y = poses[:, 0:9:3], poses[:, 1:9:3]  # base position, base 6-D columns
+    out[:, 0:9:3] = cos * x - sin * y
+    out[:, 1:9:3] = sin * x + cos * y
+    out[:, 0] += ox
+    out[:, 1] += oy
     return out
 
 
@@ -955,18 +937,33 @@ class RecurrentPredictor(MotionPredictor):
             return False
         if any(isinstance(t, Tensor) and t.requires_grad for t in inputs):
             return True
-        return any(p.requires_grad for p in self.parameters())
+        return any(p.requires_grad for p in self._params())
+
+    def _params(self) -> tuple[nn.Parameter, ...]:
+        """The parameters in a fixed order, read without :meth:`nn.Module.parameters`' module
+        traversal (which costs more than a decoder step on the inference paths)."""
+        own, modules = self._parameters, self._modules
+        return (
+            own["input_weight"],  # type: ignore[return-value]
+            own["input_bias"],
+            *modules["fused_weight"]._parameters.values(),  # type: ignore[union-attr]
+            *modules["fused_bias"]._parameters.values(),  # type: ignore[union-attr]
+        )
+
+    def _param_dtype(self) -> torch.dtype:
+        return self._parameters["input_weight"].dtype  # type: ignore[union-attr]
 
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()  # pickling and deepcopy: without the inference caches
-        state.pop("_kernel_cache", None)
-        state.pop("_kernel_pool", None)
+        for key in ("_kernel_cache", "_kernel_pool", "_numpy_cache", "_numpy_pool"):
+            state.pop(key, None)
         return state
 
     def _kernel_weights(self) -> _KernelWeights:
         """The inference kernel's weight layout (cached until a parameter changes)."""
-        params = (self.input_weight, self.input_bias, *self.fused_weight, *self.fused_bias)
-        key = tuple((p.data_ptr(), p._version, p.dtype, p.device) for p in params)
+        params = self._params()
+        first = params[0]
+        key = (first.dtype, first.device, *((p.data_ptr(), p._version) for p in params))
         cached = self.__dict__.get("_kernel_cache")
         if cached is not None and cached[0] == key:
             return cached[1]
@@ -1049,6 +1046,106 @@ class RecurrentPredictor(MotionPredictor):
                 kernel = _Kernel(self, *key)
         return kernel
 
+    def _numpy_weights(self) -> NumpyWeights:
+        """The kernel weights as NumPy arrays (cached with :meth:`_kernel_weights`)."""
+        weights = self._kernel_weights()
+        cached = self.__dict__.get("_numpy_cache")
+        if cached is not None and cached[0] is weights:
+            return cached[1]
+        w_in, b_in = weights.encoder
+        inputs = w_in.shape[1] - (GOAL_DIM if self.config.goal else 0)
+        numpy = NumpyWeights(
+            w_in[:, :inputs].t().contiguous(),
+            b_in,
+            weights.decoder_in.numpy(),
+            tuple(f.numpy() for f in weights.fused),
+            weights.recurrent_top.numpy(),
+            tuple(b.numpy() for b in weights.b_hh),
+        )
+        self.__dict__["_numpy_cache"] = (weights, numpy)
+        return numpy
+
+    def _numpy_kernel(self, dtype: torch.dtype) -> NumpyKernel:
+        """An idle single-history NumPy kernel of ``dtype`` (float32 or float64): taken from the
+        pool, or new (nested or concurrent use, a weight change); give it back with
+        :meth:`_numpy_kernel_done`."""
+        weights = self._numpy_weights()
+        kernel = self.__dict__.setdefault("_numpy_pool", {}).pop(dtype, None)
+        if kernel is None or kernel.weights is not weights:
+            cfg = self.config
+            kernel = NumpyKernel(
+                weights,
+                layers=cfg.layers,
+                hidden=cfg.hidden,
+                residual=self.residual,
+                velocity_input=self.velocity_input,
+                goal=cfg.goal,
+                dtype=weights.decoder_in.dtype,
+            )
+        return kernel
+
+    def _numpy_kernel_done(self, kernel: NumpyKernel) -> None:
+        self.__dict__.setdefault("_numpy_pool", {})[_TORCH_DTYPE[kernel.x[0].dtype]] = kernel
+
+    def _prepare_one(
+        self, history: Tensor
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, Frame]:
+        """:func:`~hrc_envs.predict.cpu_kernel.prepare_history` of one checked CPU history
+        ``[1, k, 66]``: encoder inputs (no goal columns), first frame, velocity, heading."""
+        return prepare_history(
+            history[0].detach().numpy(),
+            heading_relative=self.heading_relative,
+            velocity_input=self.velocity_input,
+        )
+
+    def _rollout_numpy(
+        self,
+        history: Tensor,
+        horizon: int,
+        controls: Tensor | None,
+        goal: Tensor | None,
+        convert: Callable[[np.ndarray, Frame], np.ndarray],
+    ) -> np.ndarray:
+        """One checked CPU history on :class:`~hrc_envs.predict.cpu_kernel.NumpyKernel`:
+        ``convert(frames [horizon, 129], frame)`` of the frames in the model frame (the
+        history's dtype) and that frame, as plain floats.
+
+        ``controls [1, horizon, C]`` and ``goal`` (``[1, 6]`` or ``[1, horizon, 6]``, world) are
+        checked; they enter as in :meth:`_rollout_fast`.
+        """
+        inputs, frame, velocity, heading = self._prepare_one(history)
+        terms: dict[str, np.ndarray] = {}
+        if controls is not None:
+            u = self._pad(controls.detach())[0]
+            seqs = {"u": u}
+            if self._placement.uses_difference:
+                seqs["du"] = torch.cat((u[:1], u[1:] - u[:-1]), dim=0)
+            for where in ("pose", "velocity", "hidden", "output"):
+                term = getattr(self._placement, where)
+                if term is not None:
+                    terms[where] = seqs[term].numpy()
+        goals = None
+        if goal is not None:
+            g = goal.detach()[0].double().numpy()
+            goals = g if g.ndim == 2 else (g,) * horizon
+        kernel = self._numpy_kernel(history.dtype)
+        try:  # converted before the kernel goes back to the pool: the frames are its buffers
+            kernel.start(inputs, frame, velocity)
+            return convert(
+                kernel.run(
+                    horizon,
+                    terms.get("pose"),
+                    terms.get("velocity"),
+                    terms.get("hidden"),
+                    terms.get("output"),
+                    goals,
+                    heading,
+                ),
+                heading,
+            )
+        finally:
+            self._numpy_kernel_done(kernel)
+
     def inference_stepper(self, history: Tensor) -> InferenceStepper:
         """A fast batch-1 :meth:`encode` + :meth:`step` for environments (eval mode only).
 
@@ -1090,6 +1187,8 @@ class RecurrentPredictor(MotionPredictor):
         horizon = self._check_horizon(horizon)
         fast = self._fast_rollout(history, horizon, controls, goal)
         if fast is not None:
+            if isinstance(fast, Tensor):  # one history on the CPU, in NumPy
+                return fast
             out, heading = fast
             return out if heading is None else from_heading_frame(out, heading)
         state = self.encode(history, generator=generator)
@@ -1127,10 +1226,13 @@ class RecurrentPredictor(MotionPredictor):
         return out if state.heading is None else from_heading_frame(out, state.heading)
 
     def _fast_rollout(
-        self, history: Any, horizon: int, controls: Any, goal: Any
-    ) -> tuple[Tensor, HeadingFrame | None] | None:
-        """The inference kernel's rollout ``[B, horizon, 129]`` in the model frame and the frame,
-        or None when autograd (or training) needs the general path."""
+        self, history: Any, horizon: int, controls: Any, goal: Any, *, states: bool = False
+    ) -> tuple[Tensor, HeadingFrame | None] | Tensor | None:
+        """The inference kernels' rollout, or None when autograd (or training) needs the
+        general path: for one CPU history (:meth:`_rollout_numpy`) the finished result
+        ``[1, horizon, 66]`` (``states``) or ``[1, horizon, 129]`` (world frame); else
+        ``[B, horizon, 129]`` in the model frame from :class:`_Kernel` and the
+        :class:`HeadingFrame` (None without one)."""
         if (
             self.training
             or not isinstance(history, Tensor)
@@ -1138,71 +1240,17 @@ class RecurrentPredictor(MotionPredictor):
         ):
             return None
         history = self._check_history(history)
-        if history.shape[0] == 1 and history.device.type == "cpu":
-            inputs, frame, velocity, heading = self._prepare_numpy(history)
-        else:
-            inputs, frame, velocity, heading = self._prepare(history)
-        batch = frame.shape[0]
+        batch = history.shape[0]
         controls = self._check_controls(controls, batch, horizon)
         goal = self._check_goal(goal, batch, horizon)
+        if batch == 1 and history.device.type == "cpu" and history.dtype in _NUMPY_DTYPES:
+            convert = _states_numpy if states else _world_numpy
+            return torch.from_numpy(self._rollout_numpy(history, horizon, controls, goal, convert))[
+                None
+            ]
+        inputs, frame, velocity, heading = self._prepare(history)
         g = None if goal is None else goal_to_frame(goal, heading)
         return self._rollout_fast(inputs, frame, velocity, horizon, controls, g), heading
-
-    def _prepare_numpy(
-        self, history: Tensor
-    ) -> tuple[Tensor, Tensor, Tensor | None, HeadingFrame | None]:
-        """:meth:`_prepare` of one checked CPU history ``[1, k, 66]`` in float64 NumPy, cast to
-        the history's dtype at the end (about half the time of the torch version here; equal to
-        it to that dtype's rounding)."""
-        dtype, pose_dim = history.dtype, POSE6D_DIM
-        h = history[0].numpy().astype(np.float64)
-        k = h.shape[0]
-        s, c = np.sin(h[:, 3:]).reshape(k, -1, 3), np.cos(h[:, 3:]).reshape(k, -1, 3)
-        sa, sb, sc = s[..., 0], s[..., 1], s[..., 2]
-        ca, cb, cc = c[..., 0], c[..., 1], c[..., 2]
-        sab, cab = sa * sb, ca * sb
-        pose = np.empty((k, pose_dim))
-        pose[:, :3] = h[:, :3]
-        # euler_xyz_to_rotation_6d: the first two columns of Rx(a) Ry(b) Rz(c)
-        r6 = np.stack(
-            (cb * cc, ca * sc + sab * cc, sa * sc - cab * cc, -cb * sc, ca * cc - sab * sc,
-             sa * cc + cab * sc),
-            axis=-1,
-        )  # fmt: skip
-        pose[:, 3:] = r6.reshape(k, -1)
-        heading = None
-        if self.heading_relative:  # heading_frame of the last frame, then to_heading_frame
-            ax, ay = float(pose[-1, 3]), float(pose[-1, 4])
-            norm = math.sqrt(ax * ax + ay * ay)
-            cos, sin = (ax / norm, ay / norm) if norm > 1e-9 else (1.0, 0.0)
-            x, y = pose[:, 0:9:3].copy(), pose[:, 1:9:3].copy()
-            x[:, 0] -= pose[-1, 0]
-            y[:, 0] -= pose[-1, 1]
-            pose[:, 0:9:3] = cos * x + sin * y
-            pose[:, 1:9:3] = cos * y - sin * x
-            heading = HeadingFrame(
-                history[:, -1, 0].clone(),
-                history[:, -1, 1].clone(),
-                torch.tensor([cos], dtype=dtype),
-                torch.tensor([sin], dtype=dtype),
-            )
-        goal = GOAL_DIM if self.config.goal else 0
-        velocity: Tensor | None = None
-        if self.velocity_input:
-            vel = pose[1:] - pose[:-1]
-            inputs = np.zeros((1, k - 2, 2 * pose_dim - 2 + goal))
-            inputs[0, :, : pose_dim - 2] = pose[1:-1, 2:]
-            inputs[0, :, pose_dim - 2 : 2 * pose_dim - 2] = vel[:-1]
-            velocity = torch.from_numpy(vel[-1:]).to(dtype)
-        else:
-            inputs = np.zeros((1, k - 1, pose_dim + goal))
-            inputs[0, :, :pose_dim] = pose[:-1]
-        return (
-            torch.from_numpy(inputs).to(dtype),
-            torch.from_numpy(pose[-1:]).to(dtype),
-            velocity,
-            heading,
-        )
 
     def rollout(
         self,
@@ -1212,19 +1260,18 @@ class RecurrentPredictor(MotionPredictor):
         goal: Tensor | None = None,
     ) -> Tensor:
         """See :meth:`MotionPredictor.rollout`. One history on the CPU without autograd: the
-        conversion back to MoGaze states runs in float64 NumPy (the float32 torch conversion
-        costs more than the whole recurrent decoder there); the result agrees with
-        ``pose6d_to_state(rollout_6d(...))`` to the float32 rounding of that conversion."""
+        whole rollout runs in NumPy (:mod:`hrc_envs.predict.cpu_kernel`), the conversion back to
+        MoGaze states in float64 (the float32 torch conversion costs more than the recurrent
+        decoder there); the result agrees with ``pose6d_to_state(rollout_6d(...))`` to the
+        float32 rounding of that conversion."""
         horizon = self._check_horizon(horizon)
-        fast = self._fast_rollout(history, horizon, controls, goal)
+        fast = self._fast_rollout(history, horizon, controls, goal, states=True)
         if fast is None:
             return pose6d_to_state(self.rollout_6d(history, horizon, controls, goal))
+        if isinstance(fast, Tensor):
+            return fast
         out, heading = fast
-        if out.shape[0] != 1 or out.device.type != "cpu":
-            return pose6d_to_state(out if heading is None else from_heading_frame(out, heading))
-        frame = (0.0, 0.0, 1.0, 0.0) if heading is None else tuple(float(t[0]) for t in heading)
-        states = _poses_to_states_numpy(out[0].numpy(), frame)
-        return torch.from_numpy(states).to(out.dtype)[None]
+        return pose6d_to_state(out if heading is None else from_heading_frame(out, heading))
 
     def step(
         self,

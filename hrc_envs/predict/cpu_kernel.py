@@ -1,0 +1,463 @@
+"""The GRU predictors' inference kernel for one history on the CPU, in NumPy (no autograd).
+
+For one history every tensor of the recurrent network is a vector of a few hundred numbers: a
+matrix-vector product (GEMV) takes 5-10 us here and an element-wise operation well under 1 us in
+NumPy (a ufunc with an ``out`` buffer) but about 3 us in torch, whose per-call dispatch costs more
+than the arithmetic. :class:`NumpyKernel` is therefore the same network as
+:class:`hrc_envs.predict.recurrent._Kernel` (same row layout, same fused weights, same GEMVs) with
+every operation a NumPy call on preallocated buffers: OpenBLAS ``dot`` for the products, ufuncs
+for the gates. The calls of one decoder step are laid out once as a list of ``(function,
+arguments)`` pairs, so a step is one Python loop over prebuilt calls and allocates nothing.
+
+The helpers around it do the rest of a single-history rollout without torch: the MoGaze history
+to the model's inputs (:func:`prepare_history`), world goals to goal features
+(:func:`relative_goal_features_into`), and the predicted frames back to MoGaze states in float64
+(:func:`poses_to_states`, :func:`rotation_6d_to_euler_into`).
+
+Agreement: equal to the autograd path to float32 rounding (the products sum in another order, the
+gates use NumPy's ``tanh`` and SciPy's ``expit`` instead of torch's); controls are added in place
+to the same values as there, so zero controls reproduce the uncontrolled rollout bit for bit.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Callable, Sequence
+from typing import Any, NamedTuple
+
+import numpy as np
+import torch
+from scipy.special import expit
+
+from hrc_envs.kinematics.human import JOINT_NAMES, STATE_DIM
+from hrc_envs.predict.base import GOAL_DIM
+
+__all__ = [
+    "NumpyKernel",
+    "NumpyWeights",
+    "poses_to_states",
+    "prepare_history",
+    "relative_goal_features_into",
+    "rotation_6d_to_euler_into",
+]
+
+_JOINTS = len(JOINT_NAMES)
+_POSE = 3 + 6 * _JOINTS  # 129, as representation.POSE6D_DIM (not imported: no torch needed)
+_EPS = 1e-12  # the smallest norm Gram-Schmidt divides by, as representation._EPS
+
+Frame = tuple[float, float, float, float]
+"""A heading frame as plain floats: origin x, y (m) and the heading's cos, sin."""
+
+IDENTITY: Frame = (0.0, 0.0, 1.0, 0.0)
+
+_Call = tuple[Callable[..., Any], tuple[Any, ...]]
+
+
+class NumpyWeights(NamedTuple):
+    """:class:`~hrc_envs.predict.recurrent._KernelWeights` as NumPy arrays (shared memory).
+
+    Attributes:
+        encoder_w_t: ``[D, 3H]`` the first layer's input weights (transposed, a torch tensor: the
+            encoder's one GEMM runs in torch), without the goal columns (the encoder's goal
+            inputs are zeros).
+        encoder_b_t: ``[3H]`` its bias (torch).
+        decoder_in: ``[K, 3H]`` the decoder row's input slice to the first layer's gates.
+        fused: per layer ``[H + 1, R_l + 3H]`` (bias row last).
+        recurrent_top: ``[H + 1, 3H]`` the top layer's recurrent weights (encoder steps).
+        b_hh: per layer ``[3H]`` recurrent biases.
+    """
+
+    encoder_w_t: torch.Tensor
+    encoder_b_t: torch.Tensor
+    decoder_in: np.ndarray
+    fused: tuple[np.ndarray, ...]
+    recurrent_top: np.ndarray
+    b_hh: tuple[np.ndarray, ...]
+
+
+class NumpyKernel:
+    """The inference-only GRU encoder-decoder for one history, on NumPy buffers.
+
+    A decoder *row* ``[W]`` is laid out as in :class:`~hrc_envs.predict.recurrent._Kernel`:
+    ``[goal features (6, goal models), 1, x (129), d (129), gates (3H)]``. A step from row ``a``
+    to row ``b``: the first layer's product reads ``a``'s ``[goal, 1, x, d]`` (``[goal, 1, x]``
+    without the velocity input), every layer runs its GRU update on its state, the top layer's
+    fused product writes ``d`` and the next recurrent gates into ``b``, and ``b``'s ``x`` becomes
+    ``a``'s ``x`` plus ``d`` (residual models) or ``d``. Per step and layer that is two GEMVs and
+    eight ufuncs (``r, z = expit(gi + gh)``, ``n = tanh(gi_n + r gh_n)``, ``h = n + z (h - n)``).
+
+    :meth:`step` alternates between two rows (the environments' stepper); :meth:`run` (a whole
+    rollout without controls or goals) steps along a *tape* of ``horizon + 1`` rows, so the
+    predicted frames are left in place, with no copy per step. The encoder's and the tape's
+    calls are built once per length and kept for the next call of the same length.
+
+    Args:
+        weights: the model's :class:`NumpyWeights`.
+        layers, hidden: GRU depth and width.
+        residual: whether the next frame is the previous one plus the output.
+        velocity_input: whether a row's ``d`` is a GRU input (PVRED).
+        goal: whether the model takes goal features.
+        dtype: float32 or float64.
+    """
+
+    def __init__(
+        self,
+        weights: NumpyWeights,
+        *,
+        layers: int,
+        hidden: int,
+        residual: bool,
+        velocity_input: bool,
+        goal: bool,
+        dtype: np.dtype[Any] | type,
+    ) -> None:
+        self.weights = weights
+        self.layers, self.size, self.residual = layers, hidden, residual
+        self.dtype = np.dtype(dtype)
+        size, two, three, top = hidden, 2 * hidden, 3 * hidden, layers - 1
+        pre = (GOAL_DIM if goal else 0) + 1
+        self._pre, self._base, self._gates = pre, pre + _POSE, pre + 2 * _POSE
+        self._feat_end = self._gates if velocity_input else self._base
+        self._rows = rows = self._new_rows(2)
+        self.k = 0
+        self.goal = tuple(rows[:, : pre - 1])
+        self.x = tuple(rows[:, pre : self._base])
+        self.d = tuple(rows[:, self._base : self._gates])
+        self.gates = tuple(rows[:, self._gates :])
+        self._h_aug = h_aug = np.ones((layers, size + 1), dtype)  # state and a constant 1
+        self._h_all = h_aug[:, :size]
+        self.h = tuple(self._h_all)
+        self._rz = np.empty((layers, two), dtype)
+        self._n = np.empty((layers, size), dtype)
+        self._tmp = np.empty((layers, size), dtype)
+        self._gi0 = np.empty(three, dtype)
+        # lower layers: [next layer's input gates | own recurrent gates]
+        self._low = np.empty((max(top, 1), 2 * three), dtype)
+        self._decoder = [self._decoder_step(rows[k], rows[1 - k]) for k in (0, 1)]
+        self._encoder: tuple[int, np.ndarray, torch.Tensor, list[_Call]] | None = None
+        self._tape: tuple[int, np.ndarray, list[_Call], list[tuple[list[_Call], ...]]] | None = None
+
+    def _new_rows(self, count: int) -> np.ndarray:
+        rows = np.zeros((count, self._gates + 3 * self.size), self.dtype)
+        rows[:, self._pre - 1] = 1.0
+        return rows
+
+    def _cell(self, layer: int, gi: np.ndarray, gh: np.ndarray) -> list[_Call]:
+        """The GRU update of ``layer`` from input gates ``gi [3H]`` and recurrent ``gh [3H]``."""
+        size, two = self.size, 2 * self.size
+        rz, n, t, h = self._rz[layer], self._n[layer], self._tmp[layer], self.h[layer]
+        add, mul = np.add, np.multiply
+        return [
+            (add, (gi[:two], gh[:two], rz)),
+            (expit, (rz, rz)),
+            (mul, (rz[:size], gh[two:], n)),
+            (add, (n, gi[two:], n)),
+            (np.tanh, (n, n)),
+            (np.subtract, (h, n, t)),
+            (mul, (t, rz[size:], t)),
+            (add, (n, t, h)),
+        ]
+
+    def _layers(
+        self, gi: np.ndarray, gh_top: np.ndarray, top_weight: np.ndarray, top_out: np.ndarray
+    ) -> tuple[list[_Call], list[_Call]]:
+        """One step through the layers from the first layer's input gates ``gi``: the lower
+        layers' calls, and the top layer's (recurrent gates ``gh_top``, then the product with
+        ``top_weight`` into ``top_out``)."""
+        three, top, fused = 3 * self.size, self.layers - 1, self.weights.fused
+        lower: list[_Call] = []
+        for layer in range(top):
+            lower += self._cell(layer, gi, self._low[layer, three:])
+            lower.append((np.dot, (self._h_aug[layer], fused[layer], self._low[layer])))
+            gi = self._low[layer, :three]
+        upper = self._cell(top, gi, gh_top)
+        upper.append((np.dot, (self._h_aug[top], top_weight, top_out)))
+        return lower, upper
+
+    def _decoder_step(
+        self, src: np.ndarray, dst: np.ndarray
+    ) -> tuple[list[_Call], list[_Call], list[_Call], list[_Call]]:
+        """The calls of a decoder step from row ``src`` to row ``dst``: all of them, and split
+        where hidden and output controls go (before the top layer, before the residual)."""
+        pre, base, gates = self._pre, self._base, self._gates
+        w = self.weights
+        head, body = self._layers(self._gi0, src[gates:], w.fused[-1], dst[base:])
+        head.insert(0, (np.dot, (src[: self._feat_end], w.decoder_in, self._gi0)))
+        x_src, x_dst, d_dst = src[pre:base], dst[pre:base], dst[base:gates]
+        if self.residual:
+            tail: list[_Call] = [(np.add, (x_src, d_dst, x_dst))]
+        else:
+            tail = [(np.copyto, (x_dst, d_dst))]
+        return head + body + tail, head, body, tail
+
+    @property
+    def frame(self) -> np.ndarray:
+        """The current frame ``[129]`` (model frame; a view, overwritten by the next steps)."""
+        return self.x[self.k]
+
+    @property
+    def velocity(self) -> np.ndarray:
+        """The current velocity input ``[129]`` (PVRED; a view)."""
+        return self.d[self.k]
+
+    @property
+    def goal_features(self) -> np.ndarray:
+        """Where the next step reads its goal features ``[6]`` (goal models)."""
+        return self.goal[self.k]
+
+    def start(self, inputs: np.ndarray, frame: np.ndarray, velocity: np.ndarray | None) -> None:
+        """Run the encoder over ``inputs [T, D]`` (without goal columns) from a zero state; the
+        first decoder frame is ``frame [129]`` with ``velocity [129]`` (PVRED)."""
+        w, top, three = self.weights, self.layers - 1, 3 * self.size
+        self.k = 0
+        self._h_all.fill(0.0)
+        self._rows[:, : self._pre - 1] = 0.0
+        if top:
+            self._low[:, three:] = w.b_hh[:top]
+        self.gates[0][:] = w.b_hh[top]
+        steps = inputs.shape[0]
+        if steps:
+            if self._encoder is None or self._encoder[0] != steps:
+                gi_all = np.empty((steps, three), self.dtype)
+                calls: list[_Call] = []
+                for gi in gi_all:  # the top product writes the gates into row 0, where the
+                    lower, upper = self._layers(gi, self.gates[0], w.recurrent_top, self.gates[0])
+                    calls += lower + upper  # next encoder step and the first decoder step read
+                self._encoder = (steps, gi_all, torch.from_numpy(gi_all), calls)
+            _, _, gi_t, calls = self._encoder
+            # the input gates of every observed frame in one GEMM (torch's MKL is faster than
+            # OpenBLAS for this shape here)
+            torch.addmm(w.encoder_b_t, torch.from_numpy(inputs), w.encoder_w_t, out=gi_t)
+            for fn, args in calls:
+                fn(*args)
+        self.x[0][:] = frame
+        if velocity is not None:
+            self.d[0][:] = velocity
+
+    def step(self, hidden_u: np.ndarray | None = None, output_u: np.ndarray | None = None) -> None:
+        """One decoder step; the new frame is :attr:`frame` afterwards.
+
+        Controls on the pose and velocity inputs are added to :attr:`frame` and :attr:`velocity`
+        before the call; ``hidden_u [H]`` is added to the top layer's state (and its recurrent
+        product to the gates), ``output_u [129]`` to the output, as the autograd path does.
+        """
+        k = self.k
+        every, head, body, tail = self._decoder[k]
+        if hidden_u is None and output_u is None:
+            for fn, args in every:
+                fn(*args)
+        else:
+            for fn, args in head:
+                fn(*args)
+            if hidden_u is not None:
+                self._h_all[-1] += hidden_u
+                self.gates[k] += np.dot(hidden_u, self.weights.recurrent_top[: self.size])
+            for fn, args in body:
+                fn(*args)
+            if output_u is not None:
+                self.d[1 - k] += output_u
+            for fn, args in tail:
+                fn(*args)
+        self.k = 1 - k
+
+    def run(
+        self,
+        horizon: int,
+        pose_u: Sequence[np.ndarray] | None = None,
+        velocity_u: Sequence[np.ndarray] | None = None,
+        hidden_u: Sequence[np.ndarray] | None = None,
+        output_u: Sequence[np.ndarray] | None = None,
+        goals: Sequence[np.ndarray] | None = None,
+        frame: Frame = IDENTITY,
+    ) -> np.ndarray:
+        """``horizon`` decoder steps along the tape, right after :meth:`start`: the frames
+        ``[horizon, 129]`` (model frame; may be a view of the kernel's buffers, valid until its
+        next use; the kernel needs :meth:`start` again before it).
+
+        Per-step controls (``[C]`` each, padded to the target's size) are added where
+        :meth:`step` says, goals (``[6]`` world palm and base targets, float64; ``frame`` the
+        model frame) become the step's goal features. The same calls on the same buffers run
+        with and without them, so zero controls give the uncontrolled frames bit for bit.
+        """
+        if self._tape is None or self._tape[0] != horizon:
+            tape = self._new_rows(horizon + 1)
+            steps = [self._decoder_step(src, dst)[1:] for src, dst in itertools.pairwise(tape)]
+            calls: list[_Call] = [(np.copyto, (tape[0], self._rows[0]))]  # as start() left it
+            for head, body, tail in steps:
+                calls += head + body + tail
+            self._tape = (horizon, tape, calls, steps)
+        _, tape, calls, steps = self._tape
+        pre, base, gates = self._pre, self._base, self._gates
+        if all(v is None for v in (pose_u, velocity_u, hidden_u, output_u, goals)):
+            for fn, args in calls:
+                fn(*args)
+            return tape[1:, pre:base]
+        np.copyto(tape[0], self._rows[0])
+        top_w = self.weights.recurrent_top[: self.size]
+        # the frames are copied out as they are made: the next step's pose control changes the
+        # tape's copy (which is the next step's input)
+        out = np.empty((horizon, _POSE), self.dtype)
+        for i, (head, body, tail) in enumerate(steps):
+            row = tape[i]
+            if pose_u is not None:
+                row[pre:base] += pose_u[i]
+            if velocity_u is not None:
+                row[base:gates] += velocity_u[i]
+            if goals is not None:
+                relative_goal_features_into(goals[i], row[pre:base], frame, row[: pre - 1])
+            for fn, args in head:
+                fn(*args)
+            if hidden_u is not None:
+                self._h_all[-1] += hidden_u[i]
+                row[gates:] += np.dot(hidden_u[i], top_w)
+            for fn, args in body:
+                fn(*args)
+            if output_u is not None:
+                tape[i + 1, base:gates] += output_u[i]
+            for fn, args in tail:
+                fn(*args)
+            out[i] = tape[i + 1, pre:base]
+        return out
+
+
+def relative_goal_features_into(
+    goal: np.ndarray, x: np.ndarray, frame: Frame, out: np.ndarray
+) -> None:
+    """:func:`~hrc_envs.predict.goal.relative_goal_features` of a world goal ``[6]`` (palm and
+    base targets, m) for the model-frame pose ``x [129]``, in float64, written to ``out [6]``."""
+    ox, oy, cos, sin = frame
+    px, py, pz, bx, by, bz = goal.tolist()
+    x0, y0, z0, ax, ay = x[:5].tolist()
+    inv = 1.0 / math.sqrt(ax * ax + ay * ay + 1e-12)
+    c, s = ax * inv, ay * inv
+    feats = []
+    for wx, wy, wz in ((px, py, pz), (bx, by, bz)):
+        # world -> model frame (goal_to_frame), then relative to the current base
+        dx = cos * (wx - ox) + sin * (wy - oy) - x0
+        dy = cos * (wy - oy) - sin * (wx - ox) - y0
+        feats += (c * dx + s * dy, c * dy - s * dx, wz - z0)
+    out[:] = feats
+
+
+def prepare_history(
+    history: np.ndarray, *, heading_relative: bool, velocity_input: bool
+) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, Frame]:
+    """One MoGaze history ``[k, 66]`` to the kernel's inputs, in the history's dtype.
+
+    As :meth:`~hrc_envs.predict.recurrent.RecurrentPredictor._prepare` (Euler XYZ to 6-D, then
+    the heading frame of the last frame for PVRED): returns the encoder inputs ``[T, D]`` (no
+    goal columns), the first decoder frame ``[129]``, its velocity ``[129]`` (PVRED, else None)
+    and the heading frame (identity without one).
+    """
+    k, dtype = history.shape[0], history.dtype
+    angles = np.empty((3, k, _JOINTS), dtype)  # contiguous rows: the ufuncs run on them
+    angles[:] = history[:, 3:].reshape(k, _JOINTS, 3).transpose(2, 0, 1)
+    s, c = np.sin(angles), np.cos(angles)
+    sa, sb, sc = s
+    ca, cb, cc = c
+    sab, cab = sa * sb, ca * sb
+    # euler_xyz_to_rotation_6d: the first two columns of Rx(a) Ry(b) Rz(c), per component
+    r6 = np.empty((6, k, _JOINTS), dtype)
+    np.multiply(cb, cc, out=r6[0])
+    np.multiply(sab, cc, out=r6[1])
+    r6[1] += ca * sc
+    np.multiply(sa, sc, out=r6[2])
+    r6[2] -= cab * cc
+    np.multiply(cb, sc, out=r6[3])
+    np.negative(r6[3], out=r6[3])
+    np.multiply(ca, cc, out=r6[4])
+    r6[4] -= sab * sc
+    np.multiply(sa, cc, out=r6[5])
+    r6[5] += cab * sc
+    pose = np.empty((k, _POSE), dtype)
+    pose[:, :3] = history[:, :3]
+    pose[:, 3:].reshape(k, _JOINTS, 6)[:] = r6.transpose(1, 2, 0)
+    frame = IDENTITY
+    if heading_relative:  # heading_frame of the last frame, then to_heading_frame
+        ox, oy, _, ax, ay = pose[-1, :5].tolist()
+        norm = math.sqrt(ax * ax + ay * ay)
+        cos, sin = (ax / norm, ay / norm) if norm > 1e-9 else (1.0, 0.0)
+        frame = (ox, oy, cos, sin)
+        # x and y of the base position and of the base's two 6-D columns: [2, k, 3]
+        xy = np.ascontiguousarray(pose[:, :9].reshape(k, 3, 3)[:, :, :2].transpose(2, 0, 1))
+        xy[0, :, 0] -= ox
+        xy[1, :, 0] -= oy
+        turn = np.array([[cos, sin], [-sin, cos]], dtype)
+        pose[:, :9].reshape(k, 3, 3)[:, :, :2] = (
+            np.dot(turn, xy.reshape(2, -1)).reshape(2, k, 3).transpose(1, 2, 0)
+        )
+    if velocity_input:
+        inputs = np.empty((k - 2, 2 * _POSE - 2), dtype)
+        inputs[:, : _POSE - 2] = pose[1:-1, 2:]
+        np.subtract(pose[1:-1], pose[:-2], out=inputs[:, _POSE - 2 :])
+        return inputs, pose[-1].copy(), pose[-1] - pose[-2], frame
+    return pose[:-1], pose[-1].copy(), None, frame
+
+
+def poses_to_states(poses: np.ndarray, frame: Frame = IDENTITY) -> np.ndarray:
+    """Model-frame internal poses ``[T, 129]`` to world MoGaze states ``[T, 66]`` (float64).
+
+    As :func:`~hrc_envs.predict.representation.from_heading_frame` then
+    :func:`~hrc_envs.predict.representation.pose6d_to_state`, in float64.
+    """
+    steps = poses.shape[0]
+    out = np.empty((steps, STATE_DIM))
+    ox, oy, cos, sin = frame
+    if frame == IDENTITY:
+        out[:, :3] = poses[:, :3]
+    else:
+        px, py = poses[:, 0].astype(np.float64), poses[:, 1].astype(np.float64)
+        out[:, 0] = cos * px - sin * py + ox
+        out[:, 1] = sin * px + cos * py + oy
+        out[:, 2] = poses[:, 2]
+    d6 = np.empty((6, steps, _JOINTS))  # contiguous rows: the conversion's ufuncs run on them
+    d6[:] = poses[:, 3:].reshape(steps, _JOINTS, 6).transpose(2, 0, 1)
+    if frame != IDENTITY:  # the base rotation's two columns back to the world frame
+        for col in (0, 3):
+            cx, cy = d6[col, :, 0].copy(), d6[col + 1, :, 0].copy()
+            d6[col, :, 0] = cos * cx - sin * cy
+            d6[col + 1, :, 0] = sin * cx + cos * cy
+    angles = out[:, 3:].reshape(steps, _JOINTS, 3).transpose(2, 0, 1)
+    rotation_6d_to_euler_into(d6, angles)
+    return out
+
+
+def rotation_6d_to_euler_into(d6: np.ndarray, out: np.ndarray) -> None:
+    """6-D rotations ``d6 [6, ...]`` (not necessarily orthonormal; float64, contiguous rows run
+    fastest) to intrinsic XYZ Euler angles written to ``out [3, ...]`` (rad, any strides).
+
+    The operations of :func:`hrc_envs.predict.representation.pose6d_to_state`'s conversion in
+    the same order (Gram-Schmidt, then ``b = asin(R02)``, ``a = atan2(-R12, R22)``,
+    ``c = atan2(-R01, R00)``), on the three components at once where they are alike.
+    """
+    c1, c2 = d6[:3], d6[3:]
+    sq = c1 * c1
+    n1 = sq[0] + sq[1]
+    n1 += sq[2]
+    np.sqrt(n1, out=n1)
+    np.maximum(n1, _EPS, out=n1)
+    u = c1 / n1
+    prod = u * c2
+    dot = prod[0] + prod[1]
+    dot += prod[2]
+    v = c2 - dot * u
+    np.multiply(v, v, out=sq)
+    n2 = sq[0] + sq[1]
+    n2 += sq[2]
+    np.sqrt(n2, out=n2)
+    np.maximum(n2, _EPS, out=n2)
+    v /= n2
+    x1, y1, z1 = u
+    x2, y2, z2 = v
+    r02 = y1 * z2
+    r02 -= z1 * y2
+    neg_r12 = x1 * z2
+    neg_r12 -= z1 * x2
+    r22 = x1 * y2
+    r22 -= y1 * x2
+    np.arctan2(neg_r12, r22, out=out[0])
+    np.clip(r02, -1.0, 1.0, out=r02)
+    np.arcsin(r02, out=out[1])
+    np.negative(x2, out=x2)
+    np.arctan2(x2, x1, out=out[2])
