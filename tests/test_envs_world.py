@@ -98,6 +98,27 @@ def test_object_released_away_from_the_human_falls_and_is_reported_dropped(world
     assert world.object_position()[2] < start[2] - 0.2  # fell towards the floor
 
 
+def test_items_start_asleep_and_a_pushing_robot_wakes_and_moves_them(world):
+    human = standing_state(-1.2, 1.6, 0.0)
+    model, physics = world.model, world.physics
+
+    def asleep(name: str) -> bool:
+        return bool(physics.tree_asleep[model.body_treeid[model.body(name).id]] >= 0)
+
+    # a cup put on the floor in Pepper's path (a written qpos wakes it); the other items rest
+    world.reset(
+        _robot(0.75, 1.25, math.pi), human, obj="cup_red", object_position=(0.3, 1.25, 0.06)
+    )
+    assert asleep("jug") and asleep("plate_red") and not asleep("cup_red")
+    _run(world, human, np.zeros(7), 30)
+    assert asleep("cup_red")  # settled on the floor
+    start = world.object_position()
+    report = _run(world, human, [0.4, 0, 0, 0, 0, 0, 0], 20)  # drive through it
+    assert not asleep("cup_red")
+    assert np.linalg.norm(world.object_position() - start) > 0.1
+    assert any(item == "cup_red" for _, item in report.item_contacts)
+
+
 def test_human_picks_an_anchored_object_when_its_palm_reaches_it(world):
     human = reaching_human()
     palm = human_palm(human)

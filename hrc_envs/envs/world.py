@@ -7,8 +7,8 @@ are cached per chair layout and participant, so a reset never recompiles) and tw
 
 - :attr:`World.physics`, stepped by MuJoCo: Pepper, the items and the static scene. The avatar has
   no contacts (``contype = conaffinity = 0``) and no effect on anything, so it does not take part in
-  the physics: its tree is parked there at the ``home`` pose and asleep (the model copy allows it to
-  sleep), which halves the cost of ``mj_step`` (its 66 DOFs would otherwise be integrated for
+  the physics: its tree is parked there at the ``home`` pose and asleep from every reset on (the model
+  copy lets it start asleep), which halves the cost of ``mj_step`` (its 66 DOFs would otherwise be integrated for
   nothing).
 - :attr:`World.data`, the public state: the physics state plus the avatar's MoGaze 66-vector in its
   qpos block, with forward kinematics (and cameras) computed once per control step. Distances,
@@ -217,7 +217,13 @@ class World:
         self.human_base_body = int(m.body(HUMAN_PREFIX + "base").id)
         """Body id of the avatar's base (pelvis centre; its local -y axis is the heading)."""
         human_tree = int(m.body_treeid[self.human_base_body])
-        m.tree_sleep_policy[human_tree] = int(mujoco.mjtSleepPolicy.mjSLEEP_ALLOWED)
+        m.tree_sleep_policy[human_tree] = int(mujoco.mjtSleepPolicy.mjSLEEP_INIT)
+        # The items rest at their keyframe poses: they, too, start every episode asleep instead of
+        # settling awake for the first steps (about 40 contacts for 3 control steps). Writing an
+        # item's qpos or qvel (holding, releasing) wakes it, as does a touch by an awake body.
+        for item in _ITEM_NAMES:
+            tree = int(m.body_treeid[m.body(item).id])
+            m.tree_sleep_policy[tree] = int(mujoco.mjtSleepPolicy.mjSLEEP_INIT)
         self._scratch: mujoco.MjData | None = None
 
         # items: free joint addresses, geoms and their collision bits (restored after holding)
