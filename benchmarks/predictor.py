@@ -7,12 +7,16 @@ Two ratios, each measured in the same run on the same machine:
    rollout needs, run back to back with the same shapes: the encoder's input projection (one GEMM
    over the observed frames), then per encoder step and layer the recurrent GEMV, and per decoder
    step the input GEMV and one fused GEMV per layer (next layer's input or the output layer,
-   stacked on the recurrent weights). Each GEMV of the reference is the fastest of several ways
-   to compute it measured here (``torch.addmm`` on the transposed view or on contiguous transposed
-   weights, ``torch.mm`` with the bias as an extra input row, ``torch.addmv``, NumPy's OpenBLAS
-   ``dot``), so the reference is the machine's best and not just the rollout's own calls.
-   Target: at most 2x.
+   stacked on the recurrent weights). Each product of the reference is the fastest of several
+   ways to compute it measured here (``torch.addmm`` on the transposed view or on contiguous
+   transposed weights, ``torch.mm`` with the bias as an extra input row, ``torch.addmv``, NumPy's
+   OpenBLAS ``dot`` with and without its ``__array_function__`` dispatch; for the encoder's GEMM
+   ``F.linear``, ``torch.addmm`` and ``dot``), so the reference is the machine's best and not
+   just the rollout's own calls. Target: at most 2x. ``breakdown_1`` splits the rollout into
+   checks, preparation, encoder, decoder and conversion.
 2. **Throughput**: 100 histories in one batch against one history at a time. Target: at least 20x.
+   ``gemm_scaling`` measures what batching can give the matrix products at all on this machine
+   (per-row cost of ``[B, H + 1] x [H + 1, 4H]`` for B = 1 ... 1000, and the core's GEMM peak).
 
 Also timed: a rollout with controls and the backward pass w.r.t. them (``ctrl+grad``), with the
 weights requiring grad and frozen (the planner freezes them, so the second is the planner's cost).
@@ -36,7 +40,11 @@ JSON keys: ``command``; ``machine`` (cpu, cores, torch_threads, torch, python, p
 ``throughput_ratio`` (100 rollout_1 / rollout_100), ``throughput_limit`` (100 gemv_1 / gemm_100),
 ``gemv_gflop_per_rollout``, ``gemv_gflops``, ``gemv_candidates_us`` (per batch, per product shape:
 microseconds of each candidate and the ``best``), ``op_counts`` (aten calls of one rollout by
-kind), ``overhead_us_per_other_op``, ``profile`` (text).
+kind; ``numpy_kernel``: the NumPy kernel's GEMV and other calls), ``breakdown_1`` and
+``breakdown_1_median`` (ms of ``checks``, ``prepare``, ``encoder``, ``decoder``, ``convert``),
+``profile`` (text, torch operators only); ``gemm_scaling`` (``peak_gflops``, ``rows`` with
+``hidden``, ``batch``, ``us_per_row``, ``gflops``, ``speedup``, ``best``; None with
+``--no-gemm-scaling``).
 """
 
 from __future__ import annotations
@@ -79,6 +87,10 @@ def machine(threads: int) -> dict[str, Any]:
     return describe(torch_threads=threads, blas=blas)
 
 
+_np_dot: Callable[..., Any] = getattr(np.dot, "_implementation", np.dot)
+"""NumPy's dot without the ``__array_function__`` dispatch (as the single-history kernel calls it)."""
+
+
 def _gemv_candidates(batch: int, k: int, n: int) -> dict[str, Callable[[], Any]]:
     """Ways to compute ``y [batch, n] = x [batch, k] W^T + b`` on this machine, each into a
     preallocated output: the fastest is the reference for that shape."""
@@ -97,6 +109,7 @@ def _gemv_candidates(batch: int, k: int, n: int) -> dict[str, Callable[[], Any]]
         "torch.addmm(b, x, W^T contiguous)": lambda: torch.addmm(b, x, w_t, out=out),
         "torch.mm([x, 1], [W^T; b] contiguous)": lambda: torch.mm(x_aug, w_aug, out=out),
         "numpy.dot([x, 1], [W^T; b]) (OpenBLAS)": lambda: np.dot(xn, wn, out=outn),
+        "numpy.dot, no __array_function__ dispatch": lambda: _np_dot(xn, wn, outn),
     }
     if batch == 1:
         xv, ov = x[0], out[0]
@@ -110,8 +123,8 @@ def gemv_reference(
     """The matrix products of ``model.rollout`` for ``batch`` histories, and nothing else, each
     by the fastest of :func:`_gemv_candidates` for its shape (measured here, interleaved).
 
-    The products: the encoder's input GEMM over ``steps`` frames (``F.linear``, as the
-    rollout), per encoder step and layer the recurrent product (the fused one below the top),
+    The products: the encoder's input GEMM over ``steps`` frames (the fastest of ``F.linear``,
+    ``torch.addmm`` on contiguous transposed weights and NumPy's ``dot``), per encoder step and layer the recurrent product (the fused one below the top),
     per decoder step the input product and the fused product of every layer (next layer's input
     gates or the output layer, stacked on the recurrent weights).
 
@@ -134,11 +147,27 @@ def gemv_reference(
         report[f"{name} {batch}x{k}x{n}"] = {c: 1e6 * t for c, t in fast.items()} | {"best": best}  # type: ignore[dict-item]
     w = model._weights()
     inputs = torch.randn(batch, steps, model.input_dim)
+    w_in, b_in = w.w_ih[0].detach(), w.b_ih[0].detach()
+    w_in_t = w_in.t().contiguous()
+    flat = inputs.reshape(batch * steps, -1)
+    enc_out = torch.empty(batch * steps, three)
+    flat_n, w_in_tn, enc_out_n = flat.numpy(), w_in_t.numpy(), enc_out.numpy()
+    encoder_cands: dict[str, Callable[[], Any]] = {
+        "F.linear": lambda: F.linear(inputs, w_in, b_in),
+        "torch.addmm(b, x, W^T contiguous)": lambda: torch.addmm(b_in, flat, w_in_t, out=enc_out),
+        "numpy.dot(x, W^T) (OpenBLAS), no bias": lambda: _np_dot(flat_n, w_in_tn, enc_out_n),
+    }
+    fast, _ = interleaved(encoder_cands, max(20, repeats // 4), warmup=10)
+    best = min(fast, key=fast.get)  # type: ignore[arg-type]
+    encoder = encoder_cands[best]
+    report[f"encoder {batch * steps}x{model.input_dim}x{three}"] = {
+        c: 1e6 * t for c, t in fast.items()
+    } | {"best": best}  # type: ignore[dict-item]
     dec_in, rec_top = chosen["dec_in"], chosen["rec_top"]
     fused = [chosen[f"fused_{i}"] for i in range(layers)]
 
     def run() -> None:
-        F.linear(inputs, w.w_ih[0], w.b_ih[0])
+        encoder()
         for _ in range(steps):
             for layer in range(layers - 1):
                 fused[layer]()
@@ -215,6 +244,63 @@ def op_counts(model: RecurrentPredictor, history: torch.Tensor) -> dict[str, int
         counts[kind] += e.count
     counts["top_compute"] = dict(sorted(top.items(), key=lambda kv: -kv[1])[:8])  # type: ignore[assignment]
     return counts
+
+
+def kernel_calls(model: RecurrentPredictor, history: torch.Tensor) -> dict[str, int]:
+    """Calls of the single-history NumPy kernel in one rollout: GEMVs and the rest (ufuncs and
+    copies), encoder and decoder (deterministic; history preparation and conversion aside)."""
+    with torch.inference_mode():
+        model.rollout(history, HORIZON)  # builds the kernel's encoder and tape calls
+    kernel = model._numpy_kernel(history.dtype)
+    try:
+        assert kernel._encoder is not None and kernel._tape is not None
+        calls = kernel._encoder[3] + kernel._tape[2]
+    finally:
+        model._numpy_kernel_done(kernel)
+    gemv = sum(fn is _np_dot for fn, _ in calls)
+    return {"gemv": gemv, "elementwise": len(calls) - gemv}
+
+
+def breakdown(
+    model: RecurrentPredictor, history: torch.Tensor, repeats: int
+) -> tuple[dict[str, float], dict[str, float]]:
+    """Fastest and median milliseconds of the single-history rollout's parts, interleaved:
+    checks (``_check_history``), preparation (66 -> 129, heading frame, inputs), encoder (its GEMM
+    and GRU steps), decoder (40 steps), conversion (129 -> 66 in float64)."""
+    from hrc_envs.predict.cpu_kernel import poses_to_states
+
+    with torch.inference_mode():
+        inputs, frame, velocity, heading = model._prepare_one(history)
+        kernel = model._numpy_kernel(history.dtype)
+        kernel.start(inputs, frame, velocity)
+        frames = kernel.run(HORIZON).copy()
+
+        def encoder() -> None:
+            kernel.start(inputs, frame, velocity)
+
+        def both() -> None:
+            kernel.start(inputs, frame, velocity)
+            kernel.run(HORIZON)
+
+        try:
+            fast, median = interleaved(
+                {
+                    "checks": lambda: model._check_history(history),
+                    "prepare": lambda: model._prepare_one(history),
+                    "encoder": encoder,
+                    "encoder+decoder": both,
+                    "convert": lambda: poses_to_states(frames, heading),
+                },
+                repeats,
+            )
+        finally:
+            model._numpy_kernel_done(kernel)
+    out = []
+    for times in (fast, median):
+        ms = {k: 1e3 * v for k, v in times.items()}
+        ms["decoder"] = ms.pop("encoder+decoder") - ms["encoder"]
+        out.append(ms)
+    return out[0], out[1]
 
 
 def elementwise_us(repeats: int = 2000) -> float:
@@ -300,17 +386,16 @@ def bench(hidden: int, layers: int, repeats: int, seed: int = 0) -> dict[str, An
     t.update(fast)
     med.update(median)
     counts = op_counts(model, one)
-    # GEMVs the kernel hands to NumPy's BLAS (one history on the CPU) are invisible to the torch
-    # profiler: one per encoder step and layer, one input and one per layer per decoder step
-    kernel = model._kernels.get((1, one.dtype, one.device))
-    if kernel is not None and kernel.mm is np.dot:
-        counts["gemm_numpy"] = steps * layers + HORIZON * (1 + layers)
-        counts["gemm"] += counts["gemm_numpy"]
-    others = counts["view"] + counts["compute"]
+    # the NumPy kernel's calls (one history on the CPU), invisible to the torch profiler
+    numpy_calls = kernel_calls(model, one)
+    counts["numpy_kernel"] = numpy_calls  # type: ignore[assignment]
+    counts["gemm"] += numpy_calls["gemv"]
+    parts, parts_median = breakdown(model, one, repeats)
     return {
         "op_counts": counts,
-        # the rollout's time beyond its GEMVs, spread over its other aten calls
-        "overhead_us_per_other_op": 1e6 * (t["rollout_1"] - t["gemv_1"]) / others,
+        # the single-history rollout's parts (ms), and the reference's GEMVs for comparison
+        "breakdown_1": parts,
+        "breakdown_1_median": parts_median,
         "hidden": hidden,
         "layers": layers,
         "parameters": sum(p.numel() for p in model.parameters()),
@@ -326,6 +411,83 @@ def bench(hidden: int, layers: int, repeats: int, seed: int = 0) -> dict[str, An
         "gemv_candidates_us": {"1": cand_one, str(BATCH): cand_many},
         "profile": profile_rollout(model, one),
     }
+
+
+def gemm_scaling(
+    hiddens: Sequence[int] = (128, 256, 512),
+    batches: Sequence[int] = (1, 10, 100, 1000),
+    peak_size: int = 1024,
+) -> dict[str, Any]:
+    """How much batching can speed the matrix products up on this machine, measured cleanly.
+
+    For each hidden size H the GRU's largest product shape, ``[B, H + 1] x [H + 1, 4H]``
+    (bias row included), at each batch B: the fastest of NumPy's OpenBLAS ``dot`` (without
+    the ``__array_function__`` dispatch) and ``torch.mm`` / ``torch.addmm`` (MKL) into
+    preallocated outputs, as microseconds per row and GFLOP/s; ``speedup`` is the batch-1 time
+    per row over this batch's (what batching ``B`` histories can gain at most). ``peak_gflops``:
+    a ``peak_size``-cubed float32 ``torch.mm``, the core's practical FMA peak; the best possible
+    batching speedup is about ``peak_gflops`` over the batch-1 GFLOP/s.
+    """
+    rows: list[dict[str, Any]] = []
+    g = torch.Generator().manual_seed(0)
+    for h in hiddens:
+        k, n = h + 1, 4 * h
+        w = torch.randn(k, n, generator=g)
+        w_n = w.numpy()
+        b = torch.randn(n, generator=g)
+        base_us: float | None = None
+        for batch in batches:
+            x = torch.randn(batch, k, generator=g)
+            out = torch.empty(batch, n)
+            x_n, out_n = x.numpy(), out.numpy()
+            x_short, w_short = x[:, :-1].contiguous(), w[:-1].contiguous()
+            cands: dict[str, Callable[[], Any]] = {
+                "numpy.dot": lambda x_n=x_n, w_n=w_n, out_n=out_n: _np_dot(x_n, w_n, out_n),
+                "torch.mm": lambda x=x, w=w, out=out: torch.mm(x, w, out=out),
+                "torch.addmm": lambda x=x_short, w=w_short, b=b, out=out: torch.addmm(
+                    b, x, w, out=out
+                ),
+            }
+            work = 2.0 * batch * k * n
+            repeats = int(max(5, min(200, 4e8 / work)))
+            fast, _ = interleaved(cands, repeats, warmup=3)
+            best = min(fast, key=fast.get)  # type: ignore[arg-type]
+            us_row = 1e6 * fast[best] / batch
+            base_us = us_row if base_us is None else base_us
+            rows.append(
+                {
+                    "hidden": h,
+                    "k": k,
+                    "n": n,
+                    "batch": batch,
+                    "best": best,
+                    "us_per_row": us_row,
+                    "gflops": work / fast[best] / 1e9,
+                    "speedup": base_us / us_row,
+                    "us": {c: 1e6 * t for c, t in fast.items()},
+                }
+            )
+    a = torch.randn(peak_size, peak_size, generator=g)
+    c = torch.empty(peak_size, peak_size)
+    fast, _ = interleaved({"mm": lambda: torch.mm(a, a, out=c)}, 5, warmup=2)
+    peak = 2.0 * peak_size**3 / fast["mm"] / 1e9
+    return {"peak_gflops": peak, "peak_size": peak_size, "rows": rows}
+
+
+def gemm_table(scaling: dict[str, Any]) -> str:
+    lines = [
+        f"{'H':>5} {'product':>14} {'batch':>6} {'us/row':>8} {'GFLOP/s':>8} {'speedup':>8}  fastest"
+    ]
+    for r in scaling["rows"]:
+        shape = f"[B,{r['k']}]x[{r['k']},{r['n']}]"
+        lines.append(
+            f"{r['hidden']:>5} {shape:>14} {r['batch']:>6} {r['us_per_row']:>8.2f} "
+            f"{r['gflops']:>8.1f} {r['speedup']:>7.2f}x  {r['best']}"
+        )
+    lines.append(
+        f"peak: {scaling['peak_size']}^3 torch.mm = {scaling['peak_gflops']:.1f} GFLOP/s (one core)"
+    )
+    return "\n".join(lines)
 
 
 def table(results: list[dict[str, Any]]) -> str:
@@ -359,6 +521,7 @@ def run(
     repeats: int = 200,
     clock: str | None = None,
     command: str | None = None,
+    gemm: bool = True,
 ) -> dict[str, Any]:
     """Every measurement for every size and thread count; returns the JSON payload (module doc).
 
@@ -383,6 +546,11 @@ def run(
             for size in sizes:
                 hidden, layers = (int(v) for v in size.lower().split("x"))
                 results.append({"threads": n, "clock": clocks[n], **bench(hidden, layers, repeats)})
+        scaling = None
+        if gemm:  # one thread, the thread's CPU time (as the latency numbers)
+            torch.set_num_threads(1)
+            _clock = CLOCKS[clock or "cpu"]
+            scaling = gemm_scaling()
     finally:
         torch.set_num_threads(saved)
     info["load_average_at_end"] = list(os.getloadavg()) if hasattr(os, "getloadavg") else None
@@ -396,6 +564,7 @@ def run(
         "clocks": {str(k): v for k, v in clocks.items()},
         "elementwise_op_us": elementwise_us(),
         "results": results,
+        "gemm_scaling": scaling,
     }
 
 
@@ -420,6 +589,11 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--no-profile", action="store_true", help="do not print the profiles")
     parser.add_argument(
+        "--no-gemm-scaling",
+        action="store_true",
+        help="skip the batched-GEMM study (per-row cost against batch size, the core's peak)",
+    )
+    parser.add_argument(
         "--clock",
         choices=tuple(CLOCKS),
         default=None,
@@ -433,6 +607,7 @@ def main(argv: list[str] | None = None) -> int:
         repeats=args.repeats,
         clock=args.clock,
         command=command.strip(),
+        gemm=not args.no_gemm_scaling,
     )
     info, results = payload["machine"], payload["results"]
     print(
@@ -454,17 +629,23 @@ def main(argv: list[str] | None = None) -> int:
         f"{payload['elementwise_op_us']:.2f} us"
     )
     for r in results:
-        c = r["op_counts"]
+        c, parts = r["op_counts"], r["breakdown_1"]
+        nk = c["numpy_kernel"]
         print(
-            f"h{r['hidden']} l{r['layers']}: one rollout = {c['gemm']} GEMV calls + "
-            f"{c['compute']} other compute calls + {c['view']} view calls; the time beyond the "
-            f"GEMVs is {r['overhead_us_per_other_op']:.2f} us per non-GEMV call "
-            f"(most called: {c['top_compute']})"
+            f"h{r['hidden']} l{r['layers']}: one rollout = {nk['gemv']} GEMVs + "
+            f"{nk['elementwise']} other calls of the NumPy kernel, {c['compute']} aten compute "
+            f"calls; parts (ms): " + ", ".join(f"{k} {v:.3f}" for k, v in parts.items())
         )
         for shape, cands in r["gemv_candidates_us"]["1"].items():
             best = cands["best"]
             others = ", ".join(f"{k} {v:.1f}" for k, v in cands.items() if k != "best")
             print(f"  GEMV {shape}: fastest {best!r} ({others} us)")
+    if payload["gemm_scaling"] is not None:
+        print(
+            "\nbatched products (thread CPU time): per-row cost against batch size; speedup = "
+            "batch-1 time per row / this batch's"
+        )
+        print(gemm_table(payload["gemm_scaling"]))
     if not args.no_profile:
         for r in results:
             print(

@@ -53,6 +53,11 @@ IDENTITY: Frame = (0.0, 0.0, 1.0, 0.0)
 
 _Call = tuple[Callable[..., Any], tuple[Any, ...]]
 
+# NumPy's functions without their ``__array_function__`` dispatch (about 0.5 us a call here,
+# a tenth of a GEMV); the buffers are plain ndarrays, so no override could apply
+_dot: Callable[..., Any] = getattr(np.dot, "_implementation", np.dot)
+_copyto: Callable[..., Any] = getattr(np.copyto, "_implementation", np.copyto)
+
 
 class NumpyWeights(NamedTuple):
     """:class:`~hrc_envs.predict.recurrent._KernelWeights` as NumPy arrays (shared memory).
@@ -169,10 +174,10 @@ class NumpyKernel:
         lower: list[_Call] = []
         for layer in range(top):
             lower += self._cell(layer, gi, self._low[layer, three:])
-            lower.append((np.dot, (self._h_aug[layer], fused[layer], self._low[layer])))
+            lower.append((_dot, (self._h_aug[layer], fused[layer], self._low[layer])))
             gi = self._low[layer, :three]
         upper = self._cell(top, gi, gh_top)
-        upper.append((np.dot, (self._h_aug[top], top_weight, top_out)))
+        upper.append((_dot, (self._h_aug[top], top_weight, top_out)))
         return lower, upper
 
     def _decoder_step(
@@ -183,12 +188,12 @@ class NumpyKernel:
         pre, base, gates = self._pre, self._base, self._gates
         w = self.weights
         head, body = self._layers(self._gi0, src[gates:], w.fused[-1], dst[base:])
-        head.insert(0, (np.dot, (src[: self._feat_end], w.decoder_in, self._gi0)))
+        head.insert(0, (_dot, (src[: self._feat_end], w.decoder_in, self._gi0)))
         x_src, x_dst, d_dst = src[pre:base], dst[pre:base], dst[base:gates]
         if self.residual:
             tail: list[_Call] = [(np.add, (x_src, d_dst, x_dst))]
         else:
-            tail = [(np.copyto, (x_dst, d_dst))]
+            tail = [(_copyto, (x_dst, d_dst))]
         return head + body + tail, head, body, tail
 
     @property
@@ -283,7 +288,7 @@ class NumpyKernel:
         if self._tape is None or self._tape[0] != horizon:
             tape = self._new_rows(horizon + 1)
             steps = [self._decoder_step(src, dst)[1:] for src, dst in itertools.pairwise(tape)]
-            calls: list[_Call] = [(np.copyto, (tape[0], self._rows[0]))]  # as start() left it
+            calls: list[_Call] = [(_copyto, (tape[0], self._rows[0]))]  # as start() left it
             for head, body, tail in steps:
                 calls += head + body + tail
             self._tape = (horizon, tape, calls, steps)
@@ -379,14 +384,11 @@ def prepare_history(
         norm = math.sqrt(ax * ax + ay * ay)
         cos, sin = (ax / norm, ay / norm) if norm > 1e-9 else (1.0, 0.0)
         frame = (ox, oy, cos, sin)
-        # x and y of the base position and of the base's two 6-D columns: [2, k, 3]
-        xy = np.ascontiguousarray(pose[:, :9].reshape(k, 3, 3)[:, :, :2].transpose(2, 0, 1))
-        xy[0, :, 0] -= ox
-        xy[1, :, 0] -= oy
-        turn = np.array([[cos, sin], [-sin, cos]], dtype)
-        pose[:, :9].reshape(k, 3, 3)[:, :, :2] = (
-            np.dot(turn, xy.reshape(2, -1)).reshape(2, k, 3).transpose(1, 2, 0)
-        )
+        # the base position and the base's two 6-D columns (three xyz vectors per frame),
+        # turned about z by minus the heading: one product with a [3, 3] matrix
+        turn = np.array(((cos, -sin, 0.0), (sin, cos, 0.0), (0.0, 0.0, 1.0)), dtype)
+        base = pose[:, :9] - np.array((ox, oy, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0), dtype)
+        pose[:, :9] = np.dot(base.reshape(3 * k, 3), turn).reshape(k, 9)
     if velocity_input:
         inputs = np.empty((k - 2, 2 * _POSE - 2), dtype)
         inputs[:, : _POSE - 2] = pose[1:-1, 2:]
@@ -403,23 +405,18 @@ def poses_to_states(poses: np.ndarray, frame: Frame = IDENTITY) -> np.ndarray:
     """
     steps = poses.shape[0]
     out = np.empty((steps, STATE_DIM))
-    ox, oy, cos, sin = frame
-    if frame == IDENTITY:
-        out[:, :3] = poses[:, :3]
-    else:
-        px, py = poses[:, 0].astype(np.float64), poses[:, 1].astype(np.float64)
-        out[:, 0] = cos * px - sin * py + ox
-        out[:, 1] = sin * px + cos * py + oy
-        out[:, 2] = poses[:, 2]
     d6 = np.empty((6, steps, _JOINTS))  # contiguous rows: the conversion's ufuncs run on them
     d6[:] = poses[:, 3:].reshape(steps, _JOINTS, 6).transpose(2, 0, 1)
-    if frame != IDENTITY:  # the base rotation's two columns back to the world frame
-        for col in (0, 3):
-            cx, cy = d6[col, :, 0].copy(), d6[col + 1, :, 0].copy()
-            d6[col, :, 0] = cos * cx - sin * cy
-            d6[col + 1, :, 0] = sin * cx + cos * cy
-    angles = out[:, 3:].reshape(steps, _JOINTS, 3).transpose(2, 0, 1)
-    rotation_6d_to_euler_into(d6, angles)
+    if frame == IDENTITY:
+        out[:, :3] = poses[:, :3]
+    else:  # the base position and the base's two 6-D columns back to the world frame
+        ox, oy, cos, sin = frame
+        turn = np.array(((cos, sin, 0.0), (-sin, cos, 0.0), (0.0, 0.0, 1.0)))
+        base = np.dot(poses[:, :9].astype(np.float64).reshape(3 * steps, 3), turn)
+        base = base.reshape(steps, 9)
+        np.add(base[:, :3], (ox, oy, 0.0), out=out[:, :3])
+        d6[:, :, 0] = base[:, 3:].T
+    rotation_6d_to_euler_into(d6, out[:, 3:].reshape(steps, _JOINTS, 3).transpose(2, 0, 1))
     return out
 
 
@@ -457,7 +454,8 @@ def rotation_6d_to_euler_into(d6: np.ndarray, out: np.ndarray) -> None:
     r22 = x1 * y2
     r22 -= y1 * x2
     np.arctan2(neg_r12, r22, out=out[0])
-    np.clip(r02, -1.0, 1.0, out=r02)
+    np.maximum(r02, -1.0, out=r02)
+    np.minimum(r02, 1.0, out=r02)
     np.arcsin(r02, out=out[1])
     np.negative(x2, out=x2)
     np.arctan2(x2, x1, out=out[2])
