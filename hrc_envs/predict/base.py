@@ -16,6 +16,7 @@ path; the no-grad inference kernel of the recurrent models agrees to float32 rou
 from __future__ import annotations
 
 import abc
+import math
 from typing import Any
 
 import numpy as np
@@ -33,10 +34,13 @@ GOAL_DIM = 6
 
 
 def _all_finite(t: Tensor) -> bool:
-    """Whether every value of ``t`` is finite (NumPy for CPU float32/64: several times cheaper
-    than torch's reduction on the small tensors of one rollout)."""
-    if t.device.type == "cpu" and t.dtype in (torch.float32, torch.float64):
-        return bool(np.isfinite(t.detach().numpy()).all())
+    """Whether every value of ``t`` is finite. CPU float32/64 in NumPy, several times cheaper
+    than torch's reduction on the small tensors of one rollout: a finite sum means every value
+    is finite (NaN and inf propagate); an overflowing sum of finite values falls back to the
+    element-wise test."""
+    if t.is_cpu and t.dtype in (torch.float32, torch.float64):
+        a = t.detach().numpy()
+        return math.isfinite(np.add.reduce(a, axis=None)) or bool(np.isfinite(a).all())
     return bool(torch.isfinite(t).all())
 
 

@@ -6,8 +6,10 @@ NumPy (a ufunc with an ``out`` buffer) but about 3 us in torch, whose per-call d
 than the arithmetic. :class:`NumpyKernel` is therefore the same network as
 :class:`hrc_envs.predict.recurrent._Kernel` (same row layout, same fused weights, same GEMVs) with
 every operation a NumPy call on preallocated buffers: OpenBLAS ``dot`` for the products, ufuncs
-for the gates. The calls of one decoder step are laid out once as a list of ``(function,
-arguments)`` pairs, so a step is one Python loop over prebuilt calls and allocates nothing.
+for the gates (the encoder's one GEMM over the observed frames stays in torch, whose MKL is the
+fastest here for that shape). The calls of a whole encoder pass and of a whole rollout are laid
+out once as lists of ``(function, arguments)`` pairs, so running them is one Python loop over
+prebuilt calls that allocates nothing.
 
 The helpers around it do the rest of a single-history rollout without torch: the MoGaze history
 to the model's inputs (:func:`prepare_history`), world goals to goal features
@@ -32,6 +34,7 @@ from scipy.special import expit
 
 from hrc_envs.kinematics.human import JOINT_NAMES, STATE_DIM
 from hrc_envs.predict.base import GOAL_DIM
+from hrc_envs.predict.representation import POSE6D_DIM as _POSE
 
 __all__ = [
     "NumpyKernel",
@@ -43,7 +46,6 @@ __all__ = [
 ]
 
 _JOINTS = len(JOINT_NAMES)
-_POSE = 3 + 6 * _JOINTS  # 129, as representation.POSE6D_DIM (not imported: no torch needed)
 _EPS = 1e-12  # the smallest norm Gram-Schmidt divides by, as representation._EPS
 
 Frame = tuple[float, float, float, float]

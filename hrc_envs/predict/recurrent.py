@@ -25,14 +25,17 @@ step (the recurrent product for the next step comes with it). Gate order and equ
 ``h' = (1 - z) * n + z * h``).
 
 **Inference** (eval mode, nothing requiring grad): :meth:`RecurrentPredictor.rollout_6d` runs
-:class:`_Kernel`, the same network on preallocated buffers with the weights laid out once for
-``mm`` (bias as an extra input row; NumPy's BLAS for one history on the CPU), controls and goals
-included; it agrees with the autograd path to float32 rounding, not bit for bit, and zero
-controls still reproduce the uncontrolled rollout exactly. Environments step one history with
-:class:`InferenceStepper` (:meth:`RecurrentPredictor.inference_stepper`), the vector env all its
-sub-envs' histories with :class:`BatchInferenceStepper`
-(:meth:`RecurrentPredictor.batch_inference_stepper`). With autograd,
-:meth:`rollout_6d` and :meth:`step` share one code path and agree bit for bit.
+:class:`_Kernel`, the same network on preallocated torch buffers with the weights laid out once
+for ``mm`` (bias as an extra input row), controls and goals included; one history on the CPU
+(float32 or float64) runs on its NumPy twin instead, :class:`~hrc_envs.predict.cpu_kernel.
+NumpyKernel` (a torch operation costs about 3 us here, a NumPy ufunc well under 1 us), history
+preparation and the float64 conversion back to MoGaze states included. Both agree with the
+autograd path to float32 rounding, not bit for bit, and zero controls still reproduce the
+uncontrolled rollout exactly. Environments step one history with :class:`InferenceStepper`
+(:meth:`RecurrentPredictor.inference_stepper`, NumPy), the vector env all its sub-envs'
+histories with :class:`BatchInferenceStepper` (:meth:`RecurrentPredictor.
+batch_inference_stepper`, torch). With autograd, :meth:`rollout_6d` and :meth:`step` share one
+code path and agree bit for bit.
 
 **Dropout** (training mode only) follows Keras' ``GRU(dropout, recurrent_dropout)`` which the
 thesis's 0.2/0.2 refer to: one mask per sequence on every layer's input and one on the hidden state
