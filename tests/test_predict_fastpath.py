@@ -264,3 +264,38 @@ def test_batch_stepper_rejects_bad_input_with_clear_errors() -> None:
     other = model.batch_inference_stepper(_history(3))
     g = np.full((3, 6), 0.3)
     assert np.array_equal(stepper.step(g), other.step(g))
+
+
+@pytest.mark.parametrize("arch", ["basic", "pvred", "goal_pvred"])
+def test_numpy_history_preparation_matches_the_torch_one(arch: str) -> None:
+    """Encoder inputs (without the zero goal columns), first frame, velocity and heading of
+    the single-history NumPy path against ``_prepare``, to float32 rounding."""
+    model = _model(arch, hidden=13)
+    history = _history(1, seed=3)
+    inputs, frame, velocity, heading = model._prepare(history)
+    np_inputs, np_frame, np_velocity, np_heading = model._prepare_one(history)
+    width = np_inputs.shape[1]
+    assert inputs.shape[-1] - width == (6 if model.takes_goal else 0)
+    assert np.allclose(np_inputs, inputs[0, :, :width].numpy(), rtol=0, atol=1e-6)
+    assert np.allclose(np_frame, frame[0].numpy(), rtol=0, atol=1e-6)
+    if velocity is None:
+        assert np_velocity is None
+    else:
+        assert np.allclose(np_velocity, velocity[0].numpy(), rtol=0, atol=1e-6)
+    if heading is None:
+        assert np_heading == (0.0, 0.0, 1.0, 0.0)
+    else:
+        assert np.allclose(np_heading, [float(t[0]) for t in heading], rtol=0, atol=1e-6)
+
+
+def test_history_check_accepts_huge_finite_values_and_rejects_nan() -> None:
+    """The float32 finiteness test sums in float64: values whose float32 sum would overflow
+    pass, a single NaN or inf anywhere does not."""
+    model = _model("pvred", hidden=13)
+    huge = torch.full((1, 20, 66), 3e38)  # finite, but the float32 sum overflows
+    assert model._check_history(huge) is huge
+    for value in (float("nan"), float("inf"), -float("inf")):
+        bad = _history(1).clone()
+        bad[0, 4, 10] = value
+        with pytest.raises(InvalidInputError, match="NaN/inf"):
+            model._check_history(bad)

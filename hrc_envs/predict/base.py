@@ -35,12 +35,13 @@ GOAL_DIM = 6
 
 def _all_finite(t: Tensor) -> bool:
     """Whether every value of ``t`` is finite. CPU float32/64 in NumPy, several times cheaper
-    than torch's reduction on the small tensors of one rollout: a finite sum means every value
-    is finite (NaN and inf propagate); an overflowing sum of finite values falls back to the
-    element-wise test."""
+    than torch's reduction on the small tensors of one rollout; for float32 the float64 sum
+    (which cannot overflow) is finite exactly when every value is (NaN and inf propagate)."""
     if t.is_cpu and t.dtype in (torch.float32, torch.float64):
         a = t.detach().numpy()
-        return math.isfinite(np.add.reduce(a, axis=None)) or bool(np.isfinite(a).all())
+        if a.dtype == np.float32:
+            return math.isfinite(np.add.reduce(a, axis=None, dtype=np.float64))
+        return bool(np.isfinite(a).all())
     return bool(torch.isfinite(t).all())
 
 
