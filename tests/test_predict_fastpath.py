@@ -166,6 +166,8 @@ def test_stepper_rejects_bad_input_with_clear_errors() -> None:
         _model("pvred", hidden=13).inference_stepper(_history(1)).step(np.zeros(6))
     with pytest.raises(InvalidInputError, match="eval mode"):
         _model("pvred", hidden=13).train().inference_stepper(_history(1))
+    with pytest.raises(InvalidInputError, match="float32 or float64"):
+        _model("pvred", hidden=13).half().inference_stepper(_history(1).half())
 
 
 @pytest.mark.parametrize("dtype", [torch.float32, torch.float64])

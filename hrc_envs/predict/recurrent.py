@@ -404,9 +404,11 @@ class InferenceStepper:
             raise InvalidInputError(
                 f"an inference stepper takes one history [1, k, 66], got {list(history.shape)}"
             )
-        if history.device.type != "cpu":
+        if history.device.type != "cpu" or history.dtype not in _NUMPY_DTYPES:
             raise InvalidInputError(
-                f"an inference stepper runs on the CPU; got a history on {history.device}"
+                "an inference stepper runs float32 or float64 models on the CPU; got a "
+                f"{history.dtype} history on {history.device} (model.float() / .cpu(), or "
+                "encode() and step())"
             )
         self.takes_goal = model.takes_goal
         self._kernel = kernel = model._numpy_kernel(history.dtype)
