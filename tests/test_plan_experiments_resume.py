@@ -231,3 +231,18 @@ def test_atomic_writes_leave_no_temporary_files(tmp_path) -> None:  # type: igno
     atomic_write_text(path, "one")
     atomic_write_text(path, "two")
     assert path.read_text() == "two" and [p.name for p in tmp_path.iterdir()] == ["a.md"]
+
+
+@pytest.mark.parametrize(
+    "name", ["goal", "collision", "avoidance", "handover", "sweep", "pick_handover"]
+)
+def test_every_option_that_decides_the_rows_is_a_checked_setting(name) -> None:  # type: ignore[no-untyped-def]
+    import argparse
+
+    from hrc_envs.plan.cli import add_plan_commands, run_settings
+
+    parser = argparse.ArgumentParser()
+    add_plan_commands(parser.add_subparsers(dest="command"))
+    args = parser.parse_args(["plan", name, "--toy"])
+    not_rows = {"command", "plan_command", "func", "argv", "out", "time_budget", "quiet", "resume"}
+    assert set(vars(args)) - not_rows <= set(run_settings(args))
