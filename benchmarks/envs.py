@@ -36,7 +36,6 @@ from __future__ import annotations
 import argparse
 import cProfile
 import io
-import json
 import os
 import pstats
 import statistics
@@ -48,7 +47,7 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from machine_info import describe
+from machine_info import describe, write_json
 
 ROOT = Path(__file__).resolve().parents[1]
 ENV_IDS = ("HRC-Handover-v0", "HRC-Avoidance-v0", "HRC-PickHandover-v0")
@@ -243,8 +242,7 @@ def main(argv: list[str] | None = None) -> int:
     for text in payload.get("profile", {}).values():
         print("\n" + text)
     if args.out is not None:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(json.dumps(payload, indent=2) + "\n")
+        write_json(args.out, payload)
         print(f"wrote {args.out}")
     return 0
 

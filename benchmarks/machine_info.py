@@ -7,6 +7,7 @@ The scripts run as ``python benchmarks/<name>.py``, so this module is importable
 from __future__ import annotations
 
 import importlib
+import json
 import os
 import platform
 from pathlib import Path
@@ -42,3 +43,11 @@ def describe(**extra: Any) -> dict[str, Any]:
     info["load_average_at_start"] = list(os.getloadavg()) if hasattr(os, "getloadavg") else None
     info.update(extra)
     return info
+
+
+def write_json(path: str | Path, payload: Any) -> Path:
+    """Write a benchmark's JSON (indented, newline-terminated), creating the folder."""
+    target = Path(path)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    target.write_text(json.dumps(payload, indent=2) + "\n")
+    return target

@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import os
 import shlex
 import statistics
@@ -40,7 +39,7 @@ from typing import Any
 
 import numpy as np
 import torch
-from machine_info import describe
+from machine_info import describe, write_json
 
 from hrc_envs.plan import (
     Aggregation,
@@ -340,8 +339,7 @@ def main() -> None:
             f"{int(sum(acc['met']))}/{len(episodes)}"
         )
     out["machine"]["load_average_at_end"] = list(os.getloadavg())
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps(out, indent=2) + "\n")
+    write_json(args.out, out)
     print(f"\nwrote {args.out}")
 
 

@@ -55,7 +55,6 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # before NumPy loads (see ru
 
 import argparse
 import copy
-import json
 import statistics
 import sys
 import time
@@ -66,7 +65,7 @@ from typing import Any
 import numpy as np
 import torch
 import torch.nn.functional as F
-from machine_info import describe
+from machine_info import describe, write_json
 
 from hrc_envs.predict import build_predictor
 from hrc_envs.predict.recurrent import RecurrentPredictor
@@ -652,8 +651,7 @@ def main(argv: list[str] | None = None) -> int:
                 f"\nprofile, hidden {r['hidden']}, layers {r['layers']}, {r['threads']} "
                 f"thread(s):\n{r['profile']}"
             )
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps(payload, indent=2) + "\n")
+    write_json(args.out, payload)
     print(f"\nwrote {args.out}")
     return 0
 

@@ -43,7 +43,7 @@ from typing import Any
 
 import envs as env_benchmark
 import numpy as np
-from machine_info import describe
+from machine_info import describe, write_json
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results"
@@ -353,8 +353,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         result["targets"]["vector_16_vs_single"]["measured"] >= VECTOR_TARGET
     )
     print(table(result))
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps(result, indent=2))
+    write_json(args.out, result)
     print(f"wrote {args.out}")
     return result
 

@@ -26,15 +26,13 @@ from __future__ import annotations
 
 import argparse
 import gc
-import json
 import os
 import sys
 import time
 import tracemalloc
-from pathlib import Path
 
 import numpy as np
-from machine_info import describe
+from machine_info import describe, write_json
 
 ENV_IDS = ("HRC-Handover-v0", "HRC-Avoidance-v0", "HRC-PickHandover-v0")
 WARMUP_STEPS = 1000  # after one reset on every episode of the list
@@ -161,8 +159,7 @@ def main(argv: list[str] | None = None) -> int:
             },
             "results": rows,
         }
-        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.out).write_text(json.dumps(record, indent=2) + "\n")
+        write_json(args.out, record)
         print(f"wrote {args.out}")
     return 0 if all(row["ok"] for row in rows) else 1
 

@@ -7,7 +7,15 @@ whole family with one ``except``. The subclasses also derive from the matching b
 
 from __future__ import annotations
 
-__all__ = ["DataFormatError", "HrcEnvsError", "InvalidInputError", "UnknownNameError"]
+import math
+
+__all__ = [
+    "DataFormatError",
+    "HrcEnvsError",
+    "InvalidInputError",
+    "UnknownNameError",
+    "check_number",
+]
 
 
 class HrcEnvsError(Exception):
@@ -27,3 +35,23 @@ class UnknownNameError(HrcEnvsError, KeyError):
 
 class DataFormatError(HrcEnvsError, ValueError):
     """A data file does not follow the expected format (the message names the file and the field)."""
+
+
+def check_number(
+    value: object,
+    name: str,
+    what: str,
+    *,
+    at_least: bool = False,
+    optional: bool = False,
+) -> None:
+    """Raise ``InvalidInputError("<name> must be <what>, got <value!r>")`` unless ``value`` is a
+    finite int or float that is > 0 (``>= 0`` with ``at_least``), or None with ``optional``."""
+    if optional and value is None:
+        return
+    if not (
+        isinstance(value, int | float)
+        and math.isfinite(value)
+        and (value >= 0 if at_least else value > 0)
+    ):
+        raise InvalidInputError(f"{name} must be {what}, got {value!r}")

@@ -33,7 +33,7 @@ import torch
 
 from hrc_envs.controllers.base import ACTION_DIM
 from hrc_envs.episodes import Episode
-from hrc_envs.errors import InvalidInputError, UnknownNameError
+from hrc_envs.errors import InvalidInputError, UnknownNameError, check_number
 from hrc_envs.kinematics.human import STATE_DIM
 from hrc_envs.kinematics.pepper import CONTROL_DIM, PepperKinematics
 from hrc_envs.plan.methods import WEIGHTINGS
@@ -301,34 +301,16 @@ class TrajOptController:
                 isinstance(value, bool) or not isinstance(value, int) or value < 1
             ):
                 raise InvalidInputError(f"{label} must be None or an int >= 1, got {value!r}")
-        if not (
-            isinstance(time_limit, int | float) and math.isfinite(time_limit) and time_limit > 0
-        ):
-            raise InvalidInputError(
-                f"time_limit must be a positive number of s, got {time_limit!r}"
-            )
-        if handover_distance is not None and not (
-            isinstance(handover_distance, int | float)
-            and math.isfinite(handover_distance)
-            and handover_distance >= 0
-        ):
-            raise InvalidInputError(
-                f"handover_distance must be None or a distance >= 0 in m, got {handover_distance!r}"
-            )
-        if not (
-            isinstance(robot_radius, int | float)
-            and math.isfinite(robot_radius)
-            and robot_radius > 0
-        ):
-            raise InvalidInputError(
-                f"robot_radius must be a positive distance in m, got {robot_radius!r}"
-            )
-        if clearance is not None and not (
-            isinstance(clearance, int | float) and math.isfinite(clearance) and clearance > 0
-        ):
-            raise InvalidInputError(
-                f"clearance must be None or a positive distance in m, got {clearance!r}"
-            )
+        check_number(time_limit, "time_limit", "a positive number of s")
+        check_number(
+            handover_distance,
+            "handover_distance",
+            "None or a distance >= 0 in m",
+            at_least=True,
+            optional=True,
+        )
+        check_number(robot_radius, "robot_radius", "a positive distance in m")
+        check_number(clearance, "clearance", "None or a positive distance in m", optional=True)
         if predictor is not None and not isinstance(predictor, MotionPredictor | str):
             raise InvalidInputError(
                 f"predictor must be None (the shipped pvred), a shipped predictor's name "

@@ -53,7 +53,7 @@ from scipy.signal import lfilter
 from scipy.spatial.transform import Rotation
 
 from hrc_envs.data.mogaze import MOGAZE_FPS, Segment
-from hrc_envs.errors import InvalidInputError
+from hrc_envs.errors import InvalidInputError, check_number
 from hrc_envs.kinematics.human import (
     JOINT_NAMES,
     NUM_JOINTS,
@@ -542,8 +542,7 @@ def synthesize_gaze(
     offsets = validate_offsets(offsets)
     if not isinstance(rng, np.random.Generator):
         raise InvalidInputError(f"rng must be a np.random.Generator, got {type(rng).__name__}")
-    if not (isinstance(fps, int | float) and math.isfinite(fps) and fps > 0):
-        raise InvalidInputError(f"fps must be a positive number (Hz), got {fps!r}")
+    check_number(fps, "fps", "a positive number (Hz)")
     frames = human.shape[0]
 
     # Targets: labels per frame (-1 = free), later-starting targets override earlier ones.

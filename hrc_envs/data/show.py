@@ -35,7 +35,7 @@ import numpy as np
 
 from hrc_envs.data.mogaze import Recording, gaze_directions
 from hrc_envs.data.quality import infer_layouts
-from hrc_envs.errors import InvalidInputError, UnknownNameError
+from hrc_envs.errors import InvalidInputError, UnknownNameError, check_number
 from hrc_envs.kinematics.human import STATE_DIM
 from hrc_envs.scene import HUMAN_PREFIX, LAYOUTS, chair_poses, compose_scene
 
@@ -99,8 +99,7 @@ def clip_frames(
     frames = recording.num_frames
     last = frames - 1
     valid = f"{recording.name!r} has frames 0..{last} ({recording.duration:.2f} s at {recording.fps:g} Hz)"
-    if not (isinstance(fps, int | float) and math.isfinite(fps) and fps > 0):
-        raise InvalidInputError(f"fps must be a positive number (Hz), got {fps!r}")
+    check_number(fps, "fps", "a positive number (Hz)")
     if isinstance(start, bool) or not isinstance(start, int | np.integer):
         raise InvalidInputError(f"start must be an int frame index, got {start!r}")
     if not 0 <= start <= last:

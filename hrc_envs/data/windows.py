@@ -24,7 +24,7 @@ import torch
 from torch.utils.data import Dataset
 
 from hrc_envs.data.mogaze import Recording, Segment
-from hrc_envs.errors import InvalidInputError, UnknownNameError
+from hrc_envs.errors import InvalidInputError, UnknownNameError, check_number
 from hrc_envs.kinematics.human import STATE_DIM
 from hrc_envs.kinematics.rotations import euler_xyz_to_matrix, matrix_to_euler_xyz, yaw_matrix
 
@@ -101,8 +101,7 @@ def to_fps(recording: Recording, fps: float = 20.0, *, offset: int = 0) -> Recor
     """
     if not isinstance(recording, Recording):
         raise InvalidInputError(f"recording must be a Recording, got {type(recording).__name__}")
-    if not (isinstance(fps, int | float) and math.isfinite(fps) and fps > 0):
-        raise InvalidInputError(f"fps must be a positive number, got {fps!r}")
+    check_number(fps, "fps", "a positive number")
     ratio = recording.fps / fps
     factor = round(ratio)
     if factor < 1 or abs(ratio - factor) > 1e-9 * ratio:

@@ -11,7 +11,7 @@ from hrc_envs.envs.base import HRCEnv
 from hrc_envs.envs.observations import ObsField
 from hrc_envs.envs.safety import SafetyReport
 from hrc_envs.episodes import Episode
-from hrc_envs.errors import InvalidInputError
+from hrc_envs.errors import InvalidInputError, check_number
 
 __all__ = ["AvoidanceEnv", "AvoidanceRewards"]
 
@@ -147,8 +147,7 @@ class AvoidanceEnv(HRCEnv):
             ("robot_goal_tolerance", robot_goal_tolerance),
             ("clearance", clearance),
         ):
-            if not (isinstance(value, int | float) and np.isfinite(value) and value >= 0):
-                raise InvalidInputError(f"{name} must be a distance >= 0 in m, got {value!r}")
+            check_number(value, name, "a distance >= 0 in m", at_least=True)
         if rewards is not None and not isinstance(rewards, AvoidanceRewards):
             raise InvalidInputError(
                 f"rewards must be an AvoidanceRewards, got {type(rewards).__name__}"

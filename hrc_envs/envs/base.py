@@ -44,7 +44,7 @@ from hrc_envs.envs.rendering import WorldRenderer, has_display
 from hrc_envs.envs.safety import SafetyReport, SSMParameters
 from hrc_envs.envs.world import CONTROL_DT, World, _offsets_key, compiled_scene
 from hrc_envs.episodes import SPLITS, Episode, load_episodes
-from hrc_envs.errors import HrcEnvsError, InvalidInputError, UnknownNameError
+from hrc_envs.errors import HrcEnvsError, InvalidInputError, UnknownNameError, check_number
 from hrc_envs.kinematics.human import STATE_DIM
 from hrc_envs.kinematics.pepper import ARM_JOINTS, PepperKinematics
 from hrc_envs.predict.base import MotionPredictor
@@ -211,14 +211,7 @@ class HRCEnv(gym.Env[np.ndarray | dict[str, np.ndarray], np.ndarray]):
                 f"predictor_threads must be None (torch's setting) or an int >= 1, got "
                 f"{predictor_threads!r}"
             )
-        if not (
-            isinstance(handover_distance, int | float)
-            and math.isfinite(handover_distance)
-            and handover_distance > 0
-        ):
-            raise InvalidInputError(
-                f"handover_distance must be a positive distance in m, got {handover_distance!r}"
-            )
+        check_number(handover_distance, "handover_distance", "a positive distance in m")
         if not isinstance(ssm, SSMParameters | None):
             raise InvalidInputError(
                 f"ssm must be an SSMParameters or None, got {type(ssm).__name__}"

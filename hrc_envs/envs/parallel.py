@@ -25,7 +25,7 @@ from hrc_envs.envs.handover import HandoverEnv
 from hrc_envs.envs.humans import OptimizedHuman
 from hrc_envs.envs.observations import HUMAN_KEYPOINTS, ObsField, layout_of, to_frame, turn
 from hrc_envs.envs.pick_handover import PickHandoverEnv
-from hrc_envs.errors import InvalidInputError, UnknownNameError
+from hrc_envs.errors import InvalidInputError, UnknownNameError, check_number
 from hrc_envs.kinematics.human import STATE_DIM
 
 __all__ = [
@@ -143,8 +143,7 @@ class HRCParallelEnv(ParallelEnv):
             ("human_control_scale", human_control_scale),
             ("goal_reach", goal_reach),
         ):
-            if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
-                raise InvalidInputError(f"{name} must be a finite number >= 0, got {value!r}")
+            check_number(value, name, "a finite number >= 0", at_least=True)
         human = "optimized" if human_action == "controls" else "goal"
         self.env: HRCEnv = TASK_ENVS[task](human=human, **kwargs)
         self.task = task

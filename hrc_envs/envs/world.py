@@ -56,7 +56,7 @@ import mujoco
 import numpy as np
 
 from hrc_envs.envs.safety import SafetyMonitor, SafetyReport, SSMParameters
-from hrc_envs.errors import InvalidInputError, UnknownNameError
+from hrc_envs.errors import InvalidInputError, UnknownNameError, check_number
 from hrc_envs.kinematics.human import DEFAULT_OFFSETS, STATE_DIM, validate_offsets
 from hrc_envs.kinematics.pepper import ARM_JOINTS, BASE_JOINTS, CONTROL_DIM
 from hrc_envs.kinematics.pepper import STATE_DIM as ROBOT_STATE_DIM
@@ -179,8 +179,7 @@ class World:
             ("handover_distance", handover_distance),
             ("pick_distance", pick_distance),
         ):
-            if not (isinstance(value, int | float) and np.isfinite(value) and value > 0):
-                raise InvalidInputError(f"{name} must be a positive distance in m, got {value!r}")
+            check_number(value, name, "a positive distance in m")
         self.scene = compiled_scene(layout, offsets)
         self.layout = layout
         self.offsets = np.array(self.scene.human_offsets, dtype=float)

@@ -23,7 +23,6 @@ Conventions of the synthetic files (all MoGaze layout, 120 Hz):
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 
 import numpy as np
@@ -35,7 +34,7 @@ from hrc_envs.data.synthetic.geometry import min_jerk
 from hrc_envs.data.synthetic.objects import furniture_pose
 from hrc_envs.data.synthetic.participants import Participant, sample_participant
 from hrc_envs.data.synthetic.session import HANDOVER_PREFIX, Session
-from hrc_envs.errors import InvalidInputError
+from hrc_envs.errors import InvalidInputError, check_number
 from hrc_envs.kinematics.human import (
     JOINT_NAMES,
     HumanKinematics,
@@ -165,8 +164,7 @@ def generate_recording(
         person = participant_for(int(participant), seed, cfg)
     if isinstance(session, bool) or not isinstance(session, int | np.integer) or session < 1:
         raise InvalidInputError(f"session must be an int >= 1, got {session!r}")
-    if not (isinstance(minutes, int | float) and math.isfinite(minutes) and minutes > 0):
-        raise InvalidInputError(f"minutes must be a positive number, got {minutes!r}")
+    check_number(minutes, "minutes", "a positive number")
     fps = cfg.session.fps
     frames = round(minutes * 60 * fps)
     rng = np.random.default_rng([seed, person.number, int(session)])
