@@ -291,8 +291,8 @@ def test_numpy_history_preparation_matches_the_torch_one(arch: str) -> None:
 
 
 def test_history_check_accepts_huge_finite_values_and_rejects_nan() -> None:
-    """The float32 finiteness test sums in float64: values whose float32 sum would overflow
-    pass, a single NaN or inf anywhere does not."""
+    """The finiteness test does not sum (it takes the largest and smallest value): values whose
+    float32 sum would overflow pass, a single NaN or inf anywhere does not."""
     model = _model("pvred", hidden=13)
     huge = torch.full((1, 20, 66), 3e38)  # finite, but the float32 sum overflows
     assert model._check_history(huge) is huge

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import abc
 import math
-from typing import Any
+from typing import Any, NoReturn
 
 import numpy as np
 import torch
@@ -33,15 +33,23 @@ GOAL_DIM = 6
 """Size of a goal: right-palm target (x, y, z) then base target (x, y, z), world frame, m."""
 
 
-def _all_finite(t: Tensor) -> bool:
-    """Whether every value of ``t`` is finite. CPU float32/64 in NumPy, several times cheaper
-    than torch's reduction on the small tensors of one rollout; for float32 the float64 sum
-    (which cannot overflow) is finite exactly when every value is (NaN and inf propagate)."""
-    if t.is_cpu and t.dtype in (torch.float32, torch.float64):
-        a = t.detach().numpy()
-        if a.dtype == np.float32:
-            return math.isfinite(np.add.reduce(a, axis=None, dtype=np.float64))
-        return bool(np.isfinite(a).all())
+def _finite_array(a: np.ndarray) -> bool:
+    """Whether every value of a float array is finite: its largest and smallest value are (NaN
+    propagates through both; two reductions, no overflow, no warning)."""
+    return math.isfinite(_max_reduce(a, None)) and math.isfinite(_min_reduce(a, None))
+
+
+_max_reduce, _min_reduce = np.maximum.reduce, np.minimum.reduce
+
+
+def _all_finite(t: Tensor, dtype: torch.dtype | None = None) -> bool:
+    """Whether every value of ``t`` (of ``dtype``, read from ``t`` when not given) is finite;
+    CPU float32/64 in NumPy (:func:`_finite_array`), several times cheaper than torch's
+    reduction on the small tensors of one rollout."""
+    if dtype is None:
+        dtype = t.dtype
+    if (dtype is torch.float32 or dtype is torch.float64) and t.is_cpu:
+        return _finite_array(t.detach().numpy())
     return bool(torch.isfinite(t).all())
 
 
@@ -162,41 +170,54 @@ class MotionPredictor(nn.Module, abc.ABC):
             return p.dtype
         return None
 
-    def _check_history(self, history: Any) -> Tensor:
-        name = type(self).__name__
+    def _check_history(self, history: Any, *, finite: bool = True) -> Tensor:
+        """``history`` validated (``finite=False``: all but the NaN/inf test, which the caller
+        then makes, see :meth:`_nonfinite_history`). Shape and dtype are read once: this runs
+        on every rollout, where each torch attribute read costs about a microsecond."""
         if not isinstance(history, Tensor):
             raise InvalidInputError(
-                f"{name}: history must be a torch.Tensor [B, k, {STATE_DIM}], "
+                f"{type(self).__name__}: history must be a torch.Tensor [B, k, {STATE_DIM}], "
                 f"got {type(history).__name__}"
             )
-        if history.dim() != 3 or history.shape[-1] != STATE_DIM:
-            hint = " (add a batch dimension: history[None])" if history.dim() == 2 else ""
+        shape = history.shape
+        if len(shape) != 3 or shape[2] != STATE_DIM:
+            hint = " (add a batch dimension: history[None])" if len(shape) == 2 else ""
             raise InvalidInputError(
-                f"{name}: history must have shape [B, k, {STATE_DIM}] (MoGaze states), got "
-                f"{list(history.shape)}{hint}"
+                f"{type(self).__name__}: history must have shape [B, k, {STATE_DIM}] (MoGaze "
+                f"states), got {list(shape)}{hint}"
             )
-        if history.shape[0] < 1:
+        if shape[0] < 1:
             raise InvalidInputError(
-                f"{name}: history has an empty batch (shape {list(history.shape)})"
+                f"{type(self).__name__}: history has an empty batch (shape {list(shape)})"
             )
-        if history.shape[1] < self.min_history:
+        if shape[1] < self.min_history:
             raise InvalidInputError(
-                f"{name}: history has {history.shape[1]} frame(s); this model needs at least "
-                f"{self.min_history}"
+                f"{type(self).__name__}: history has {shape[1]} frame(s); this model needs at "
+                f"least {self.min_history}"
             )
-        if not history.is_floating_point():
-            raise InvalidInputError(f"{name}: history must be floating point, got {history.dtype}")
-        dtype = self._param_dtype()
-        if dtype is not None and history.dtype != dtype:
+        dtype = history.dtype
+        if not dtype.is_floating_point:
             raise InvalidInputError(
-                f"{name}: history is {history.dtype} but the model's weights are {dtype}; convert "
-                f"one of them (history.to({dtype}) or model.to({history.dtype}))"
+                f"{type(self).__name__}: history must be floating point, got {dtype}"
             )
-        if not _all_finite(history):
-            bad = (~torch.isfinite(history)).reshape(-1, STATE_DIM).any(0).nonzero().flatten()
-            names = [STATE_NAMES[int(i)] for i in bad[:5]]
-            raise InvalidInputError(f"{name}: history has NaN/inf values in columns {names}")
+        weights = self._param_dtype()
+        if weights is not None and dtype != weights:
+            raise InvalidInputError(
+                f"{type(self).__name__}: history is {dtype} but the model's weights are "
+                f"{weights}; convert one of them (history.to({weights}) or "
+                f"model.to({dtype}))"
+            )
+        if finite and not _all_finite(history, dtype):
+            self._nonfinite_history(history)
         return history
+
+    def _nonfinite_history(self, history: Tensor) -> NoReturn:
+        """Raise the error for a history with NaN/inf values, naming their columns."""
+        bad = (~torch.isfinite(history)).reshape(-1, STATE_DIM).any(0).nonzero().flatten()
+        names = [STATE_NAMES[int(i)] for i in bad[:5]]
+        raise InvalidInputError(
+            f"{type(self).__name__}: history has NaN/inf values in columns {names}"
+        )
 
     @staticmethod
     def _check_horizon(horizon: Any) -> int:

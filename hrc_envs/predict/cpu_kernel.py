@@ -12,9 +12,11 @@ out once as lists of ``(function, arguments)`` pairs, so running them is one Pyt
 prebuilt calls that allocates nothing.
 
 The helpers around it do the rest of a single-history rollout without torch: the MoGaze history
-to the model's inputs (:func:`prepare_history`), world goals to goal features
-(:func:`relative_goal_features_into`), and the predicted frames back to MoGaze states in float64
-(:func:`poses_to_states`, :func:`rotation_6d_to_euler_into`).
+to the model's inputs (:func:`prepare_history`, two rows of the 6-D per call and the heading turn
+as one complex product), world goals to goal features (:func:`relative_goal_features_into`), and
+the predicted frames back to MoGaze states, computed in float64 (:func:`poses_to_states`,
+:func:`rotation_6d_to_euler_into`: the Euler angles as ratios of cross products, 15 whole-array
+operations of which the two atan2 and the asin are two thirds of the time).
 
 Agreement: equal to the autograd path to float32 rounding (the products sum in another order, the
 gates use NumPy's ``tanh`` and SciPy's ``expit`` instead of torch's); controls are added in place
@@ -219,7 +221,8 @@ class NumpyKernel:
         w, top, three = self.weights, self.layers - 1, 3 * self.size
         self.k = 0
         self._h_all.fill(0.0)
-        self._rows[:, : self._pre - 1] = 0.0
+        if self._pre > 1:
+            self._rows[:, : self._pre - 1] = 0.0
         if top:
             self._low[:, three:] = w.b_hh[:top]
         self.gates[0][:] = w.b_hh[top]
@@ -296,7 +299,13 @@ class NumpyKernel:
             self._tape = (horizon, tape, calls, steps)
         _, tape, calls, steps = self._tape
         pre, base, gates = self._pre, self._base, self._gates
-        if all(v is None for v in (pose_u, velocity_u, hidden_u, output_u, goals)):
+        if (
+            pose_u is None
+            and velocity_u is None
+            and hidden_u is None
+            and output_u is None
+            and goals is None
+        ):
             for fn, args in calls:
                 fn(*args)
             return tape[1:, pre:base]
@@ -347,6 +356,15 @@ def relative_goal_features_into(
     out[:] = feats
 
 
+def _xy_pairs(buf: np.ndarray, rows: int, count: int) -> np.ndarray:
+    """The ``(x, y)`` pairs of the first ``count`` xyz vectors of every row of the 2-D C-ordered
+    ``buf`` (its first ``rows`` rows) as one complex view ``[rows, count]``: a rotation about z is
+    then one complex product, a shift in x, y one complex sum."""
+    item = buf.itemsize
+    kind = np.complex64 if buf.dtype == np.float32 else np.complex128
+    return np.ndarray((rows, count), kind, buffer=buf, offset=0, strides=(buf.strides[0], 3 * item))
+
+
 def prepare_history(
     history: np.ndarray, *, heading_relative: bool, velocity_input: bool
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, Frame]:
@@ -355,109 +373,136 @@ def prepare_history(
     As :meth:`~hrc_envs.predict.recurrent.RecurrentPredictor._prepare` (Euler XYZ to 6-D, then
     the heading frame of the last frame for PVRED): returns the encoder inputs ``[T, D]`` (no
     goal columns), the first decoder frame ``[129]``, its velocity ``[129]`` (PVRED, else None)
-    and the heading frame (identity without one).
+    and the heading frame (identity without one). The arrays are views of one new buffer
+    ``[k, 258]`` whose rows are ``[pose, pose - previous pose]``, so that PVRED's encoder inputs
+    (pose without base x, y, then velocity) are a view of it with no copy.
     """
     k, dtype = history.shape[0], history.dtype
-    angles = np.empty((3, k, _JOINTS), dtype)  # contiguous rows: the ufuncs run on them
-    angles[:] = history[:, 3:].reshape(k, _JOINTS, 3).transpose(2, 0, 1)
-    s, c = np.sin(angles), np.cos(angles)
-    sa, sb, sc = s
-    ca, cb, cc = c
-    sab, cab = sa * sb, ca * sb
-    # euler_xyz_to_rotation_6d: the first two columns of Rx(a) Ry(b) Rz(c), per component
-    r6 = np.empty((6, k, _JOINTS), dtype)
-    np.multiply(cb, cc, out=r6[0])
-    np.multiply(sab, cc, out=r6[1])
-    r6[1] += ca * sc
-    np.multiply(sa, sc, out=r6[2])
-    r6[2] -= cab * cc
-    np.multiply(cb, sc, out=r6[3])
-    np.negative(r6[3], out=r6[3])
-    np.multiply(ca, cc, out=r6[4])
-    r6[4] -= sab * sc
-    np.multiply(sa, cc, out=r6[5])
-    r6[5] += cab * sc
-    pose = np.empty((k, _POSE), dtype)
+    width = 2 * _POSE if velocity_input else _POSE
+    arrays = np.empty(k * (width + 12 * _JOINTS), dtype)  # the result and the work rows
+    buf = arrays[: k * width].reshape(k, width)
+    pose = buf[:, :_POSE]
+    # sin and cos of the three angles of every joint, as rows [sa, sb, sc, ca, cb, cc]
+    work = arrays[k * width :].reshape(12, k, _JOINTS)
+    trig, u, p, q = work[:6], work[6:8], work[8:10], work[10:12]
+    angles = history[:, 3:].reshape(k, _JOINTS, 3).transpose(2, 0, 1)
+    np.sin(angles, trig[:3])
+    np.cos(angles, trig[3:])
+    sa_ca, sc_cc, ca_sa, cc_sc = trig[0::3], trig[2::3], trig[3::-3], trig[5:1:-3]
+    # euler_xyz_to_rotation_6d: the first two columns of Rx(a) Ry(b) Rz(c), two rows per call
+    r6 = pose[:, 3:].reshape(k, _JOINTS, 6).transpose(2, 0, 1)
+    np.multiply(trig[1], cc_sc, u)  # sb cc, sb sc
+    np.multiply(sa_ca, u, p)  # sa sb cc, ca sb sc
+    np.multiply(ca_sa, sc_cc, q)  # ca sc, sa cc
+    np.add(p, q, r6[1::4])  # R10 = sa sb cc + ca sc, R21 = ca sb sc + sa cc
+    np.multiply(sa_ca, sc_cc, p)  # sa sc, ca cc
+    np.multiply(ca_sa, u, q)  # ca sb cc, sa sb sc
+    np.subtract(p, q, r6[2:5:2])  # R20 = sa sc - ca sb cc, R11 = ca cc - sa sb sc
+    np.multiply(trig[4], cc_sc, r6[0::3])  # R00 = cb cc, cb sc
+    np.negative(r6[3], r6[3])  # R01 = -cb sc
     pose[:, :3] = history[:, :3]
-    pose[:, 3:].reshape(k, _JOINTS, 6)[:] = r6.transpose(1, 2, 0)
     frame = IDENTITY
     if heading_relative:  # heading_frame of the last frame, then to_heading_frame
         ox, oy, _, ax, ay = pose[-1, :5].tolist()
         norm = math.sqrt(ax * ax + ay * ay)
         cos, sin = (ax / norm, ay / norm) if norm > 1e-9 else (1.0, 0.0)
         frame = (ox, oy, cos, sin)
-        # the base position and the base's two 6-D columns (three xyz vectors per frame),
-        # turned about z by minus the heading: one product with a [3, 3] matrix
-        turn = np.array(((cos, -sin, 0.0), (sin, cos, 0.0), (0.0, 0.0, 1.0)), dtype)
-        base = pose[:, :9] - np.array((ox, oy, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0), dtype)
-        pose[:, :9] = np.dot(base.reshape(3 * k, 3), turn).reshape(k, 9)
+        # the base position and the base's two 6-D columns turned about z by minus the heading
+        xy = _xy_pairs(buf, k, 3)
+        np.subtract(xy[:, 0], complex(ox, oy), xy[:, 0])
+        np.multiply(xy, complex(cos, -sin), xy)
     if velocity_input:
-        inputs = np.empty((k - 2, 2 * _POSE - 2), dtype)
-        inputs[:, : _POSE - 2] = pose[1:-1, 2:]
-        np.subtract(pose[1:-1], pose[:-2], out=inputs[:, _POSE - 2 :])
-        return inputs, pose[-1].copy(), pose[-1] - pose[-2], frame
-    return pose[:-1], pose[-1].copy(), None, frame
+        np.subtract(pose[1:], pose[:-1], buf[1:, _POSE:])
+        return buf[1:-1, 2:], pose[-1], buf[-1, _POSE:], frame
+    return pose[:-1], pose[-1], None, frame
 
 
-def poses_to_states(poses: np.ndarray, frame: Frame = IDENTITY) -> np.ndarray:
-    """Model-frame internal poses ``[T, 129]`` to world MoGaze states ``[T, 66]`` (float64).
+def poses_to_states(
+    poses: np.ndarray, frame: Frame = IDENTITY, dtype: np.dtype[Any] | type = np.float64
+) -> np.ndarray:
+    """Model-frame internal poses ``[T, 129]`` to world MoGaze states ``[T, 66]``, computed in
+    float64 and written as ``dtype``.
 
     As :func:`~hrc_envs.predict.representation.from_heading_frame` then
-    :func:`~hrc_envs.predict.representation.pose6d_to_state`, in float64.
+    :func:`~hrc_envs.predict.representation.pose6d_to_state`. Float64 is what ``b = asin(R02)``
+    needs near gimbal lock (``|R02|`` near 1, where a float32 rounding of ``R02``, 6e-8, would
+    move ``b`` by up to 3.5e-4 rad); the other angles would do in float32, but NumPy's atan2
+    and asin cost the same in both here (scalar libm), so everything stays in float64. Each
+    frame's result depends on that frame only (element-wise operations).
     """
     steps = poses.shape[0]
-    out = np.empty((steps, STATE_DIM))
-    d6 = np.empty((6, steps, _JOINTS))  # contiguous rows: the conversion's ufuncs run on them
-    d6[:] = poses[:, 3:].reshape(steps, _JOINTS, 6).transpose(2, 0, 1)
+    out = np.empty((steps, STATE_DIM), dtype)
+    # the two 6-D columns of every joint as rows [x1 y1 z1 x1 y1, x2 y2 z2 x2 y2] (float64)
+    cols = np.empty((10, steps, _JOINTS))
+    pair = cols.reshape(2, 5, steps, _JOINTS)
+    d6 = poses[:, 3:].reshape(steps, _JOINTS, 6).transpose(2, 0, 1)
+    np.copyto(pair[:, :3], d6.reshape(2, 3, steps, _JOINTS))
     if frame == IDENTITY:
         out[:, :3] = poses[:, :3]
     else:  # the base position and the base's two 6-D columns back to the world frame
         ox, oy, cos, sin = frame
-        turn = np.array(((cos, sin, 0.0), (-sin, cos, 0.0), (0.0, 0.0, 1.0)))
-        base = np.dot(poses[:, :9].astype(np.float64).reshape(3 * steps, 3), turn)
-        base = base.reshape(steps, 9)
-        np.add(base[:, :3], (ox, oy, 0.0), out=out[:, :3])
-        d6[:, :, 0] = base[:, 3:].T
-    rotation_6d_to_euler_into(d6, out[:, 3:].reshape(steps, _JOINTS, 3).transpose(2, 0, 1))
+        base = np.empty((steps, 9))
+        np.copyto(base, poses[:, :9])
+        xy = _xy_pairs(base, steps, 3)
+        np.multiply(xy, complex(cos, sin), xy)
+        np.add(xy[:, 0], complex(ox, oy), xy[:, 0])
+        out[:, :3] = base[:, :3]
+        pair[:, :3, :, 0] = base[:, 3:].reshape(steps, 2, 3).transpose(1, 2, 0)
+    np.copyto(pair[:, 3:], pair[:, :2])
+    angles = np.empty((3, steps, _JOINTS))  # contiguous rows: atan2 and asin write them fastest
+    _columns_to_euler(cols, angles)
+    np.copyto(out[:, 3:].reshape(steps, _JOINTS, 3).transpose(2, 0, 1), angles)
     return out
 
 
 def rotation_6d_to_euler_into(d6: np.ndarray, out: np.ndarray) -> None:
-    """6-D rotations ``d6 [6, ...]`` (not necessarily orthonormal; float64, contiguous rows run
-    fastest) to intrinsic XYZ Euler angles written to ``out [3, ...]`` (rad, any strides).
+    """6-D rotations ``d6 [6, ...]`` (not necessarily orthonormal) to intrinsic XYZ Euler angles
+    written to ``out [3, ...]`` (rad, any strides; computed in float64).
 
-    The operations of :func:`hrc_envs.predict.representation.pose6d_to_state`'s conversion in
-    the same order (Gram-Schmidt, then ``b = asin(R02)``, ``a = atan2(-R12, R22)``,
-    ``c = atan2(-R01, R00)``), on the three components at once where they are alike.
+    The rotation of :func:`hrc_envs.predict.representation.pose6d_to_state` (Gram-Schmidt, then
+    ``b = asin(R02)``, ``a = atan2(-R12, R22)``, ``c = atan2(-R01, R00)``), in the form of
+    :func:`_columns_to_euler`.
     """
-    c1, c2 = d6[:3], d6[3:]
-    sq = c1 * c1
-    n1 = sq[0] + sq[1]
-    n1 += sq[2]
-    np.sqrt(n1, out=n1)
-    np.maximum(n1, _EPS, out=n1)
-    u = c1 / n1
-    prod = u * c2
-    dot = prod[0] + prod[1]
-    dot += prod[2]
-    v = c2 - dot * u
-    np.multiply(v, v, out=sq)
-    n2 = sq[0] + sq[1]
-    n2 += sq[2]
-    np.sqrt(n2, out=n2)
-    np.maximum(n2, _EPS, out=n2)
-    v /= n2
-    x1, y1, z1 = u
-    x2, y2, z2 = v
-    r02 = y1 * z2
-    r02 -= z1 * y2
-    neg_r12 = x1 * z2
-    neg_r12 -= z1 * x2
-    r22 = x1 * y2
-    r22 -= y1 * x2
-    np.arctan2(neg_r12, r22, out=out[0])
-    np.maximum(r02, -1.0, out=r02)
-    np.minimum(r02, 1.0, out=r02)
-    np.arcsin(r02, out=out[1])
-    np.negative(x2, out=x2)
-    np.arctan2(x2, x1, out=out[2])
+    shape = d6.shape[1:]
+    cols = np.empty((10, *shape))
+    pair = cols.reshape(2, 5, *shape)
+    np.copyto(pair[:, :3], d6.reshape(2, 3, *shape))
+    np.copyto(pair[:, 3:], pair[:, :2])
+    _columns_to_euler(cols, out)
+
+
+_TINY = 1e-300  # added to |c1 x c2|^2: exactly parallel columns give finite angles
+
+
+def _columns_to_euler(cols: np.ndarray, angles: np.ndarray) -> None:
+    """Intrinsic XYZ Euler angles ``a, b, c`` of 6-D rotations, written to ``angles [3, ...]``
+    (rad; contiguous rows are written fastest), from ``cols [10, ...]``: the float64 rows
+    ``x1 y1 z1 x1 y1 x2 y2 z2 x2 y2`` of the rotations' two columns ``c1``, ``c2`` (each
+    column's first two components repeated, so that the cross product's factors are views).
+
+    Gram-Schmidt makes ``u = c1 / |c1|``, ``v`` (``c2`` minus its part along ``u``, normed) and
+    ``u x v = w / |w|`` with ``w = c1 x c2`` and ``|w| = |c1| |c2 - (c2.u) u|``. Every angle is
+    a ratio of these, so no vector needs norming: ``-R12 / R22 = -w_y / w_z``,
+    ``R02 = w_x / |w|`` and ``-R01 / R00 = (c1 x w)_x / (x1 |w|)`` (``c1 x (c1 x c2) =
+    c1 (c1.c2) - c2 |c1|^2``; both sides of each ratio carry the same positive factor). The
+    same maths as the reference in 15 whole-array operations instead of about 30, and no
+    division by a norm. ``|w_x| <= |w|`` holds in floating point too (``sqrt(fl(x^2)) = |x|``
+    and the sum of squares is at least ``fl(w_x^2)``), so ``asin`` needs no clamp.
+    """
+    work = np.empty((8, *cols.shape[1:]))
+    w, q, s, neg_wy = work[0:3], work[3:6], work[6], work[7]
+    np.multiply(cols[1:4], cols[7:10], w)  # y1 z2, z1 x2, x1 y2
+    np.multiply(cols[2:5], cols[6:9], q)  # z1 y2, x1 z2, y1 x2
+    np.subtract(q[1], w[1], neg_wy)
+    np.subtract(w, q, w)  # w = c1 x c2
+    np.arctan2(neg_wy, w[2], angles[0])  # a = atan2(-R12, R22)
+    np.multiply(w, w, q)
+    np.add.reduce(q, axis=0, out=s, initial=_TINY)
+    np.sqrt(s, s)  # |w|
+    np.divide(w[0], s, q[0])
+    np.arcsin(q[0], angles[1])  # b = asin(R02)
+    np.multiply(cols[1], w[2], q[0])  # y1 w_z
+    np.multiply(cols[2], neg_wy, q[1])  # -z1 w_y
+    np.add(q[0], q[1], q[0])  # (c1 x w)_x
+    np.multiply(cols[0], s, q[1])  # x1 |w|
+    np.arctan2(q[0], q[1], angles[2])  # c = atan2(-R01, R00)

@@ -58,7 +58,7 @@ from torch import Tensor, nn
 
 from hrc_envs.errors import InvalidInputError
 from hrc_envs.kinematics.human import JOINT_NAMES, STATE_DIM
-from hrc_envs.predict.base import GOAL_DIM, MotionPredictor
+from hrc_envs.predict.base import GOAL_DIM, MotionPredictor, _all_finite, _finite_array
 from hrc_envs.predict.config import PredictorConfig
 from hrc_envs.predict.controls import PLACEMENTS, ControlPlacement
 from hrc_envs.predict.cpu_kernel import (
@@ -624,7 +624,7 @@ _TORCH_DTYPE = {np.dtype(np.float32): torch.float32, np.dtype(np.float64): torch
 def _states_numpy(poses: np.ndarray, frame: Frame) -> np.ndarray:
     """Model-frame poses ``[T, 129]`` to world MoGaze states, converted in float64 and cast
     back to the poses' dtype."""
-    return poses_to_states(poses, frame).astype(poses.dtype)
+    return poses_to_states(poses, frame, poses.dtype)
 
 
 def _world_numpy(poses: np.ndarray, frame: Frame) -> np.ndarray:
@@ -968,7 +968,7 @@ class RecurrentPredictor(MotionPredictor):
         """The inference kernel's weight layout (cached until a parameter changes)."""
         params = self._params()
         first = params[0]
-        key = (first.dtype, first.device, *((p.data_ptr(), p._version) for p in params))
+        key = (first.dtype, first.device, [(p.data_ptr(), p._version) for p in params])
         cached = self.__dict__.get("_kernel_cache")
         if cached is not None and cached[0] == key:
             return cached[1]
@@ -1097,28 +1097,33 @@ class RecurrentPredictor(MotionPredictor):
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, Frame]:
         """:func:`~hrc_envs.predict.cpu_kernel.prepare_history` of one checked CPU history
         ``[1, k, 66]``: encoder inputs (no goal columns), first frame, velocity, heading."""
+        return self._prepare_array(history.detach().numpy()[0])
+
+    def _prepare_array(
+        self, history: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, Frame]:
+        """:meth:`_prepare_one` of the history as an array ``[k, 66]``."""
         return prepare_history(
-            history[0].detach().numpy(),
-            heading_relative=self.heading_relative,
-            velocity_input=self.velocity_input,
+            history, heading_relative=self.heading_relative, velocity_input=self.velocity_input
         )
 
     def _rollout_numpy(
         self,
-        history: Tensor,
+        history: np.ndarray,
         horizon: int,
         controls: Tensor | None,
         goal: Tensor | None,
         convert: Callable[[np.ndarray, Frame], np.ndarray],
     ) -> np.ndarray:
-        """One checked CPU history on :class:`~hrc_envs.predict.cpu_kernel.NumpyKernel`:
-        ``convert(frames [horizon, 129], frame)`` of the frames in the model frame (the
-        history's dtype) and that frame, as plain floats.
+        """One checked history ``[k, 66]`` (float32 or float64, the model's dtype) on
+        :class:`~hrc_envs.predict.cpu_kernel.NumpyKernel`: ``convert(frames [horizon, 129],
+        frame)`` of the frames in the model frame (the history's dtype) and that frame, as
+        plain floats.
 
         ``controls [1, horizon, C]`` and ``goal`` (``[1, 6]`` or ``[1, horizon, 6]``, world) are
         checked; they enter as in :meth:`_rollout_fast`.
         """
-        inputs, frame, velocity, heading = self._prepare_one(history)
+        inputs, frame, velocity, heading = self._prepare_array(history)
         terms: dict[str, np.ndarray] = {}
         if controls is not None:
             u = self._pad(controls.detach())[0]
@@ -1133,21 +1138,21 @@ class RecurrentPredictor(MotionPredictor):
         if goal is not None:
             g = goal.detach()[0].double().numpy()
             goals = g if g.ndim == 2 else (g,) * horizon
-        kernel = self._numpy_kernel(history.dtype)
+        kernel = self._numpy_kernel(_TORCH_DTYPE[history.dtype])
         try:  # converted before the kernel goes back to the pool: the frames are its buffers
             kernel.start(inputs, frame, velocity)
-            return convert(
-                kernel.run(
-                    horizon,
-                    terms.get("pose"),
-                    terms.get("velocity"),
-                    terms.get("hidden"),
-                    terms.get("output"),
-                    goals,
-                    heading,
-                ),
+            if not terms and goals is None:
+                return convert(kernel.run(horizon), heading)
+            frames = kernel.run(
+                horizon,
+                terms.get("pose"),
+                terms.get("velocity"),
+                terms.get("hidden"),
+                terms.get("output"),
+                goals,
                 heading,
             )
+            return convert(frames, heading)
         finally:
             self._numpy_kernel_done(kernel)
 
@@ -1244,15 +1249,19 @@ class RecurrentPredictor(MotionPredictor):
             or self._needs_autograd(history, controls, goal)
         ):
             return None
-        history = self._check_history(history)
+        history = self._check_history(history, finite=False)
         batch = history.shape[0]
+        # one CPU history: NumPy from here on (its array read once, also for the NaN test)
+        one = batch == 1 and history.is_cpu and history.dtype in _NUMPY_DTYPES
+        array = history.detach().numpy() if one else None
+        if not (_finite_array(array) if array is not None else _all_finite(history)):
+            self._nonfinite_history(history)
         controls = self._check_controls(controls, batch, horizon)
         goal = self._check_goal(goal, batch, horizon)
-        if batch == 1 and history.device.type == "cpu" and history.dtype in _NUMPY_DTYPES:
+        if array is not None:
             convert = _states_numpy if states else _world_numpy
-            return torch.from_numpy(self._rollout_numpy(history, horizon, controls, goal, convert))[
-                None
-            ]
+            out = self._rollout_numpy(array[0], horizon, controls, goal, convert)
+            return torch.from_numpy(out[None])
         inputs, frame, velocity, heading = self._prepare(history)
         g = None if goal is None else goal_to_frame(goal, heading)
         return self._rollout_fast(inputs, frame, velocity, horizon, controls, g), heading
