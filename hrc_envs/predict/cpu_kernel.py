@@ -15,8 +15,8 @@ The helpers around it do the rest of a single-history rollout without torch: the
 to the model's inputs (:func:`prepare_history`, two rows of the 6-D per call and the heading turn
 as one complex product), world goals to goal features (:func:`relative_goal_features_into`), and
 the predicted frames back to MoGaze states, computed in float64 (:func:`poses_to_states`,
-:func:`rotation_6d_to_euler_into`: the Euler angles as ratios of cross products, 15 whole-array
-operations of which the two atan2 and the asin are two thirds of the time).
+:func:`rotation_6d_to_euler_into`: the Euler angles as ratios of cross products, 13 whole-array
+operations of which the atan2 and the asin are two thirds of the time).
 
 Agreement: equal to the autograd path to float32 rounding (the products sum in another order, the
 gates use NumPy's ``tanh`` and SciPy's ``expit`` instead of torch's); controls are added in place
@@ -485,24 +485,24 @@ def _columns_to_euler(cols: np.ndarray, angles: np.ndarray) -> None:
     a ratio of these, so no vector needs norming: ``-R12 / R22 = -w_y / w_z``,
     ``R02 = w_x / |w|`` and ``-R01 / R00 = (c1 x w)_x / (x1 |w|)`` (``c1 x (c1 x c2) =
     c1 (c1.c2) - c2 |c1|^2``; both sides of each ratio carry the same positive factor). The
-    same maths as the reference in 15 whole-array operations instead of about 30, and no
+    same maths as the reference in 13 whole-array operations instead of about 30, and no
     division by a norm. ``|w_x| <= |w|`` holds in floating point too (``sqrt(fl(x^2)) = |x|``
     and the sum of squares is at least ``fl(w_x^2)``), so ``asin`` needs no clamp.
     """
-    work = np.empty((8, *cols.shape[1:]))
-    w, q, s, neg_wy = work[0:3], work[3:6], work[6], work[7]
+    work = np.empty((10, *cols.shape[1:]))
+    # rows: w (0-2), -w_y (3), scratch (4-6), |w| (7), then atan2's x (w_z and x1 |w|, rows 2 and
+    # 8) and y (-w_y and (c1 x w)_x, rows 3 and 9): both atan2 in one call on rows 6 apart
+    w, q, s, neg_wy = work[0:3], work[4:7], work[7], work[3]
     np.multiply(cols[1:4], cols[7:10], w)  # y1 z2, z1 x2, x1 y2
     np.multiply(cols[2:5], cols[6:9], q)  # z1 y2, x1 z2, y1 x2
     np.subtract(q[1], w[1], neg_wy)
     np.subtract(w, q, w)  # w = c1 x c2
-    np.arctan2(neg_wy, w[2], angles[0])  # a = atan2(-R12, R22)
     np.multiply(w, w, q)
     np.add.reduce(q, axis=0, out=s, initial=_TINY)
     np.sqrt(s, s)  # |w|
     np.divide(w[0], s, q[0])
     np.arcsin(q[0], angles[1])  # b = asin(R02)
-    np.multiply(cols[1], w[2], q[0])  # y1 w_z
-    np.multiply(cols[2], neg_wy, q[1])  # -z1 w_y
-    np.add(q[0], q[1], q[0])  # (c1 x w)_x
-    np.multiply(cols[0], s, q[1])  # x1 |w|
-    np.arctan2(q[0], q[1], angles[2])  # c = atan2(-R01, R00)
+    np.multiply(cols[1:3], work[2:4], q[:2])  # y1 w_z, -z1 w_y
+    np.add(q[0], q[1], work[9])  # (c1 x w)_x
+    np.multiply(cols[0], s, work[8])  # x1 |w|
+    np.arctan2(work[3::6], work[2::6], angles[0::2])  # a = atan2(-R12, R22), c = atan2(-R01, R00)
