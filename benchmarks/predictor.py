@@ -264,8 +264,9 @@ def breakdown(
     model: RecurrentPredictor, history: torch.Tensor, repeats: int
 ) -> tuple[dict[str, float], dict[str, float]]:
     """Fastest and median milliseconds of the single-history rollout's parts, interleaved:
-    checks (``_check_history``), preparation (66 -> 129, heading frame, inputs), encoder (its GEMM
-    and GRU steps), decoder (40 steps), conversion (129 -> 66 in float64)."""
+    checks (``_single_history``: the history's checks and its NumPy array), preparation
+    (66 -> 129, heading frame, inputs), encoder (its GEMM and GRU steps), decoder (40 steps),
+    conversion (129 -> 66 in float64)."""
     from hrc_envs.predict.cpu_kernel import poses_to_states
 
     with torch.inference_mode():
@@ -284,7 +285,7 @@ def breakdown(
         try:
             fast, median = interleaved(
                 {
-                    "checks": lambda: model._check_history(history),
+                    "checks": lambda: model._single_history(history),
                     "prepare": lambda: model._prepare_one(history),
                     "encoder": encoder,
                     "encoder+decoder": both,

@@ -58,7 +58,7 @@ from torch import Tensor, nn
 
 from hrc_envs.errors import InvalidInputError
 from hrc_envs.kinematics.human import JOINT_NAMES, STATE_DIM
-from hrc_envs.predict.base import GOAL_DIM, MotionPredictor, _all_finite, _finite_array
+from hrc_envs.predict.base import GOAL_DIM, MotionPredictor, _finite_array
 from hrc_envs.predict.config import PredictorConfig
 from hrc_envs.predict.controls import PLACEMENTS, ControlPlacement
 from hrc_envs.predict.cpu_kernel import (
@@ -1107,6 +1107,26 @@ class RecurrentPredictor(MotionPredictor):
             history, heading_relative=self.heading_relative, velocity_input=self.velocity_input
         )
 
+    def _single_history(self, history: Tensor) -> np.ndarray | None:
+        """``history [1, k, 66]`` as a NumPy array when it is one CPU history in the weights'
+        dtype (float32 or float64) that passes every check of :meth:`_check_history`, else None
+        (the caller then runs those checks, which raise or accept a batch). The array's shape
+        and dtype are read in NumPy: torch attribute reads cost about a microsecond each."""
+        if not history.is_cpu or history.dtype not in _NUMPY_DTYPES:
+            return None
+        array = history.detach().numpy()
+        shape = array.shape
+        if (
+            len(shape) != 3
+            or shape[0] != 1
+            or shape[2] != STATE_DIM
+            or shape[1] < self.min_history
+            or history.dtype is not self._param_dtype()
+            or not _finite_array(array)
+        ):
+            return None
+        return array
+
     def _rollout_numpy(
         self,
         history: np.ndarray,
@@ -1249,13 +1269,10 @@ class RecurrentPredictor(MotionPredictor):
             or self._needs_autograd(history, controls, goal)
         ):
             return None
-        history = self._check_history(history, finite=False)
+        array = self._single_history(history)
+        if array is None:  # anything but one valid CPU history: the full checks
+            history = self._check_history(history)
         batch = history.shape[0]
-        # one CPU history: NumPy from here on (its array read once, also for the NaN test)
-        one = batch == 1 and history.is_cpu and history.dtype in _NUMPY_DTYPES
-        array = history.detach().numpy() if one else None
-        if not (_finite_array(array) if array is not None else _all_finite(history)):
-            self._nonfinite_history(history)
         controls = self._check_controls(controls, batch, horizon)
         goal = self._check_goal(goal, batch, horizon)
         if array is not None:
