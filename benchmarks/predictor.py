@@ -263,15 +263,16 @@ def kernel_calls(model: RecurrentPredictor, history: torch.Tensor) -> dict[str, 
 def breakdown(
     model: RecurrentPredictor, history: torch.Tensor, repeats: int
 ) -> tuple[dict[str, float], dict[str, float]]:
-    """Fastest and median milliseconds of the single-history rollout's parts, interleaved:
-    checks (``_single_history``: the history's checks and its NumPy array), preparation
-    (66 -> 129, heading frame, inputs), encoder (its GEMM and GRU steps), decoder (40 steps),
-    conversion (129 -> 66 in float64)."""
-    from hrc_envs.predict.cpu_kernel import poses_to_states
-
+    """Fastest and median milliseconds of the single-history rollout's parts, interleaved, each
+    as the rollout runs it: checks (``_single_history``: the history's checks and its NumPy
+    array), preparation (66 -> 129, heading frame, inputs: ``NumpyKernel.prepare``), encoder
+    (its GEMM and GRU steps), decoder (40 steps), conversion (129 -> 66, computed in float64:
+    ``NumpyKernel.to_states``)."""
     with torch.inference_mode():
-        inputs, frame, velocity, heading = model._prepare_one(history)
+        array = history.detach().numpy()[0]
         kernel = model._numpy_kernel(history.dtype)
+        flags = {"heading_relative": model.heading_relative, "velocity_input": model.velocity_input}
+        inputs, frame, velocity, heading = kernel.prepare(array, **flags)
         kernel.start(inputs, frame, velocity)
         frames = kernel.run(HORIZON).copy()
 
@@ -286,10 +287,10 @@ def breakdown(
             fast, median = interleaved(
                 {
                     "checks": lambda: model._single_history(history),
-                    "prepare": lambda: model._prepare_one(history),
+                    "prepare": lambda: kernel.prepare(array, **flags),
                     "encoder": encoder,
                     "encoder+decoder": both,
-                    "convert": lambda: poses_to_states(frames, heading),
+                    "convert": lambda: kernel.to_states(frames, heading, frames.dtype),
                 },
                 repeats,
             )

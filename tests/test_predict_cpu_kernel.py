@@ -196,3 +196,35 @@ def test_history_check_rejects_any_nan_or_inf_and_accepts_huge_values(dtype) -> 
                 model._check_history(bad)
             with torch.inference_mode(), pytest.raises(InvalidInputError, match="NaN/inf"):
                 model.rollout(bad, 3)  # the single-history path tests its own array
+
+
+@pytest.mark.parametrize(
+    ("arch", "heading", "velocity"), [("pvred", True, True), ("basic", False, False)]
+)
+def test_kernel_plans_equal_the_free_functions_and_follow_the_length(
+    arch: str, heading: bool, velocity: bool
+) -> None:
+    """A kernel's kept history and conversion plans give what prepare_history and
+    poses_to_states give (bit for bit), also when the history length or horizon changes and
+    comes back."""
+    from hrc_envs.predict.cpu_kernel import prepare_history
+
+    model = _model(arch, hidden=13)
+    kernel = model._numpy_kernel(torch.float32)
+    rng = np.random.default_rng(5)
+    try:
+        for frames, steps in ((20, 40), (9, 7), (20, 40)):
+            history = _history(1, frames=frames, seed=frames)[0].numpy()
+            got = kernel.prepare(history, heading_relative=heading, velocity_input=velocity)
+            expected = prepare_history(history, heading_relative=heading, velocity_input=velocity)
+            for a, b in zip(got[:3], expected[:3], strict=True):
+                assert (a is None and b is None) or np.array_equal(a, b)
+            assert got[3] == expected[3]
+            poses = rng.standard_normal((steps, 129)).astype(np.float32)
+            frame = got[3]
+            assert np.array_equal(
+                kernel.to_states(poses, frame, np.float32),
+                poses_to_states(poses, frame, np.float32),
+            )
+    finally:
+        model._numpy_kernel_done(kernel)

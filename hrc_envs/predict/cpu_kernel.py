@@ -25,6 +25,7 @@ to the same values as there, so zero controls reproduce the uncontrolled rollout
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 from collections.abc import Callable, Sequence
@@ -146,6 +147,10 @@ class NumpyKernel:
         self._decoder = [self._decoder_step(rows[k], rows[1 - k]) for k in (0, 1)]
         self._encoder: tuple[int, np.ndarray, torch.Tensor, list[_Call]] | None = None
         self._tape: tuple[int, np.ndarray, list[_Call], list[tuple[list[_Call], ...]]] | None = None
+        # the plans of prepare() and to_states(), and the torch view of the last encoder input
+        self._history_plan: _HistoryPlan | None = None
+        self._states_plan: _StatesPlan | None = None
+        self._inputs: tuple[np.ndarray, torch.Tensor] | None = None
 
     def _new_rows(self, count: int) -> np.ndarray:
         rows = np.zeros((count, self._gates + 3 * self.size), self.dtype)
@@ -237,13 +242,41 @@ class NumpyKernel:
                 self._encoder = (steps, gi_all, torch.from_numpy(gi_all), calls)
             _, _, gi_t, calls = self._encoder
             # the input gates of every observed frame in one GEMM (torch's MKL is faster than
-            # OpenBLAS for this shape here)
-            torch.addmm(w.encoder_b_t, torch.from_numpy(inputs), w.encoder_w_t, out=gi_t)
+            # OpenBLAS for this shape here); the inputs of prepare() are the same array each
+            # time, so is their torch view
+            cached = self._inputs
+            if cached is not None and cached[0] is inputs:
+                inputs_t = cached[1]
+            else:
+                inputs_t = torch.from_numpy(inputs)
+                self._inputs = (inputs, inputs_t)
+            torch.addmm(w.encoder_b_t, inputs_t, w.encoder_w_t, out=gi_t)
             for fn, args in calls:
                 fn(*args)
         self.x[0][:] = frame
         if velocity is not None:
             self.d[0][:] = velocity
+
+    def prepare(
+        self, history: np.ndarray, *, heading_relative: bool, velocity_input: bool
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, Frame]:
+        """:func:`prepare_history` of ``history [k, 66]`` into this kernel's buffer (its plan
+        kept for the next history of the same length): the results are overwritten by the next
+        call, so pass them to :meth:`start` first."""
+        plan = self._history_plan
+        key = (history.shape[0], history.dtype, heading_relative, velocity_input)
+        if plan is None or plan.key != key:
+            plan = self._history_plan = _HistoryPlan(
+                key[0], key[1], heading_relative=heading_relative, velocity_input=velocity_input
+            )
+        return plan.run(history)
+
+    def to_states(self, poses: np.ndarray, frame: Frame, dtype: np.dtype[Any] | type) -> np.ndarray:
+        """:func:`poses_to_states` with this kernel's work buffers (a new result array)."""
+        plan = self._states_plan
+        if plan is None or plan.steps != poses.shape[0]:
+            plan = self._states_plan = _StatesPlan(poses.shape[0])
+        return plan.run(poses, frame, dtype)
 
     def step(self, hidden_u: np.ndarray | None = None, output_u: np.ndarray | None = None) -> None:
         """One decoder step; the new frame is :attr:`frame` afterwards.
@@ -365,6 +398,76 @@ def _xy_pairs(buf: np.ndarray, rows: int, count: int) -> np.ndarray:
     return np.ndarray((rows, count), kind, buffer=buf, offset=0, strides=(buf.strides[0], 3 * item))
 
 
+class _HistoryPlan:
+    """:func:`prepare_history` for histories of ``k`` frames: its buffer, its views and its
+    calls that read only the buffer, made once (a view costs about as much as a ufunc call on
+    these small arrays). Not reentrant: one plan serves one caller (a kernel) at a time, and
+    what :meth:`run` returns is overwritten by its next call."""
+
+    def __init__(
+        self, k: int, dtype: np.dtype[Any], *, heading_relative: bool, velocity_input: bool
+    ) -> None:
+        self.key = (k, dtype, heading_relative, velocity_input)
+        width = 2 * _POSE if velocity_input else _POSE
+        arrays = np.empty(k * (width + 12 * _JOINTS), dtype)  # the result and the work rows
+        buf = arrays[: k * width].reshape(k, width)
+        pose = buf[:, :_POSE]
+        # sin and cos of the three angles of every joint, as rows [sa, sb, sc, ca, cb, cc]
+        work = arrays[k * width :].reshape(12, k, _JOINTS)
+        trig, u, p, q = work[:6], work[6:8], work[8:10], work[10:12]
+        self.sin, self.cos = trig[:3], trig[3:]
+        sa_ca, sc_cc, ca_sa, cc_sc = trig[0::3], trig[2::3], trig[3::-3], trig[5:1:-3]
+        r6 = pose[:, 3:].reshape(k, _JOINTS, 6).transpose(2, 0, 1)
+        # euler_xyz_to_rotation_6d: the first two columns of Rx(a) Ry(b) Rz(c), two rows a call
+        self.rotations: list[_Call] = [
+            (np.multiply, (trig[1], cc_sc, u)),  # sb cc, sb sc
+            (np.multiply, (sa_ca, u, p)),  # sa sb cc, ca sb sc
+            (np.multiply, (ca_sa, sc_cc, q)),  # ca sc, sa cc
+            (np.add, (p, q, r6[1::4])),  # R10 = sa sb cc + ca sc, R21 = ca sb sc + sa cc
+            (np.multiply, (sa_ca, sc_cc, p)),  # sa sc, ca cc
+            (np.multiply, (ca_sa, u, q)),  # ca sb cc, sa sb sc
+            (np.subtract, (p, q, r6[2:5:2])),  # R20 = sa sc - ca sb cc, R11 = ca cc - sa sb sc
+            (np.multiply, (trig[4], cc_sc, r6[0::3])),  # R00 = cb cc, cb sc
+            (np.negative, (r6[3], r6[3])),  # R01 = -cb sc
+        ]
+        self.position = pose[:, :3]
+        self.last = pose[-1]
+        self.heading_relative = heading_relative
+        # the base position and the base's two 6-D columns as complex (x, y) pairs
+        self.xy = _xy_pairs(buf, k, 3)
+        self.xy_position = self.xy[:, 0]
+        self.velocity: _Call | None = None
+        if velocity_input:
+            self.velocity = (np.subtract, (pose[1:], pose[:-1], buf[1:, _POSE:]))
+            self.out = (buf[1:-1, 2:], self.last, buf[-1, _POSE:])
+        else:
+            self.out = (pose[:-1], self.last, None)
+
+    def run(self, history: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, Frame]:
+        """:func:`prepare_history` of ``history [k, 66]`` (views of the plan's buffer)."""
+        angles = history[:, 3:].reshape(-1, _JOINTS, 3).transpose(2, 0, 1)
+        np.sin(angles, self.sin)
+        np.cos(angles, self.cos)
+        for fn, args in self.rotations:
+            fn(*args)
+        np.copyto(self.position, history[:, :3])
+        frame = IDENTITY
+        if self.heading_relative:  # heading_frame of the last frame, then to_heading_frame
+            ox, oy, _, ax, ay = self.last[:5].tolist()
+            norm = math.sqrt(ax * ax + ay * ay)
+            cos, sin = (ax / norm, ay / norm) if norm > 1e-9 else (1.0, 0.0)
+            frame = (ox, oy, cos, sin)
+            # the base position and the base's two 6-D columns turned about z by minus the
+            # heading
+            np.subtract(self.xy_position, complex(ox, oy), self.xy_position)
+            np.multiply(self.xy, complex(cos, -sin), self.xy)
+        if self.velocity is not None:
+            fn, args = self.velocity
+            fn(*args)
+        inputs, first, velocity = self.out
+        return inputs, first, velocity, frame
+
+
 def prepare_history(
     history: np.ndarray, *, heading_relative: bool, velocity_input: bool
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, Frame]:
@@ -375,46 +478,59 @@ def prepare_history(
     goal columns), the first decoder frame ``[129]``, its velocity ``[129]`` (PVRED, else None)
     and the heading frame (identity without one). The arrays are views of one new buffer
     ``[k, 258]`` whose rows are ``[pose, pose - previous pose]``, so that PVRED's encoder inputs
-    (pose without base x, y, then velocity) are a view of it with no copy.
+    (pose without base x, y, then velocity) are a view of it with no copy. (A kernel keeps the
+    plan of this, :meth:`NumpyKernel.prepare`, and reuses its buffer.)
     """
-    k, dtype = history.shape[0], history.dtype
-    width = 2 * _POSE if velocity_input else _POSE
-    arrays = np.empty(k * (width + 12 * _JOINTS), dtype)  # the result and the work rows
-    buf = arrays[: k * width].reshape(k, width)
-    pose = buf[:, :_POSE]
-    # sin and cos of the three angles of every joint, as rows [sa, sb, sc, ca, cb, cc]
-    work = arrays[k * width :].reshape(12, k, _JOINTS)
-    trig, u, p, q = work[:6], work[6:8], work[8:10], work[10:12]
-    angles = history[:, 3:].reshape(k, _JOINTS, 3).transpose(2, 0, 1)
-    np.sin(angles, trig[:3])
-    np.cos(angles, trig[3:])
-    sa_ca, sc_cc, ca_sa, cc_sc = trig[0::3], trig[2::3], trig[3::-3], trig[5:1:-3]
-    # euler_xyz_to_rotation_6d: the first two columns of Rx(a) Ry(b) Rz(c), two rows per call
-    r6 = pose[:, 3:].reshape(k, _JOINTS, 6).transpose(2, 0, 1)
-    np.multiply(trig[1], cc_sc, u)  # sb cc, sb sc
-    np.multiply(sa_ca, u, p)  # sa sb cc, ca sb sc
-    np.multiply(ca_sa, sc_cc, q)  # ca sc, sa cc
-    np.add(p, q, r6[1::4])  # R10 = sa sb cc + ca sc, R21 = ca sb sc + sa cc
-    np.multiply(sa_ca, sc_cc, p)  # sa sc, ca cc
-    np.multiply(ca_sa, u, q)  # ca sb cc, sa sb sc
-    np.subtract(p, q, r6[2:5:2])  # R20 = sa sc - ca sb cc, R11 = ca cc - sa sb sc
-    np.multiply(trig[4], cc_sc, r6[0::3])  # R00 = cb cc, cb sc
-    np.negative(r6[3], r6[3])  # R01 = -cb sc
-    pose[:, :3] = history[:, :3]
-    frame = IDENTITY
-    if heading_relative:  # heading_frame of the last frame, then to_heading_frame
-        ox, oy, _, ax, ay = pose[-1, :5].tolist()
-        norm = math.sqrt(ax * ax + ay * ay)
-        cos, sin = (ax / norm, ay / norm) if norm > 1e-9 else (1.0, 0.0)
-        frame = (ox, oy, cos, sin)
-        # the base position and the base's two 6-D columns turned about z by minus the heading
-        xy = _xy_pairs(buf, k, 3)
-        np.subtract(xy[:, 0], complex(ox, oy), xy[:, 0])
-        np.multiply(xy, complex(cos, -sin), xy)
-    if velocity_input:
-        np.subtract(pose[1:], pose[:-1], buf[1:, _POSE:])
-        return buf[1:-1, 2:], pose[-1], buf[-1, _POSE:], frame
-    return pose[:-1], pose[-1], None, frame
+    plan = _HistoryPlan(
+        history.shape[0],
+        history.dtype,
+        heading_relative=heading_relative,
+        velocity_input=velocity_input,
+    )
+    return plan.run(history)
+
+
+class _StatesPlan:
+    """:func:`poses_to_states` for sequences of ``steps`` frames: its work buffers, their views
+    and the calls of the conversion, made once. Not reentrant (one caller at a time); the
+    states it returns are new arrays."""
+
+    def __init__(self, steps: int) -> None:
+        self.steps = steps
+        # the two 6-D columns of every joint as rows [x1 y1 z1 x1 y1, x2 y2 z2 x2 y2] (float64)
+        cols = np.empty((10, steps, _JOINTS))
+        pair = cols.reshape(2, 5, steps, _JOINTS)
+        self.columns = pair[:, :3]
+        self.repeat = (pair[:, 3:], pair[:, :2])
+        self.base = base = np.empty((steps, 9))
+        self.xy = _xy_pairs(base, steps, 3)
+        self.xy_position = self.xy[:, 0]
+        self.position = base[:, :3]
+        # the base joint's rows of the columns, and the turned base columns in that order
+        self.joint0 = (pair[:, :3, :, 0], base[:, 3:].reshape(steps, 2, 3).transpose(1, 2, 0))
+        self.angles = np.empty((3, steps, _JOINTS))  # contiguous: atan2 and asin write fastest
+        self.euler = _euler_calls(cols, self.angles)
+
+    def run(self, poses: np.ndarray, frame: Frame, dtype: np.dtype[Any] | type) -> np.ndarray:
+        """:func:`poses_to_states` of ``poses [steps, 129]``."""
+        steps = self.steps
+        out = np.empty((steps, STATE_DIM), dtype)
+        d6 = poses[:, 3:].reshape(steps, _JOINTS, 6).transpose(2, 0, 1)
+        np.copyto(self.columns, d6.reshape(2, 3, steps, _JOINTS))
+        if frame == IDENTITY:
+            out[:, :3] = poses[:, :3]
+        else:  # the base position and the base's two 6-D columns back to the world frame
+            ox, oy, cos, sin = frame
+            np.copyto(self.base, poses[:, :9])
+            np.multiply(self.xy, complex(cos, sin), self.xy)
+            np.add(self.xy_position, complex(ox, oy), self.xy_position)
+            out[:, :3] = self.position
+            np.copyto(*self.joint0)
+        np.copyto(*self.repeat)
+        for fn, args in self.euler:
+            fn(*args)
+        np.copyto(out[:, 3:].reshape(steps, _JOINTS, 3).transpose(2, 0, 1), self.angles)
+        return out
 
 
 def poses_to_states(
@@ -428,31 +544,10 @@ def poses_to_states(
     needs near gimbal lock (``|R02|`` near 1, where a float32 rounding of ``R02``, 6e-8, would
     move ``b`` by up to 3.5e-4 rad); the other angles would do in float32, but NumPy's atan2
     and asin cost the same in both here (scalar libm), so everything stays in float64. Each
-    frame's result depends on that frame only (element-wise operations).
+    frame's result depends on that frame only (element-wise operations). (A kernel keeps the
+    plan of this, :meth:`NumpyKernel.to_states`, and reuses its buffers.)
     """
-    steps = poses.shape[0]
-    out = np.empty((steps, STATE_DIM), dtype)
-    # the two 6-D columns of every joint as rows [x1 y1 z1 x1 y1, x2 y2 z2 x2 y2] (float64)
-    cols = np.empty((10, steps, _JOINTS))
-    pair = cols.reshape(2, 5, steps, _JOINTS)
-    d6 = poses[:, 3:].reshape(steps, _JOINTS, 6).transpose(2, 0, 1)
-    np.copyto(pair[:, :3], d6.reshape(2, 3, steps, _JOINTS))
-    if frame == IDENTITY:
-        out[:, :3] = poses[:, :3]
-    else:  # the base position and the base's two 6-D columns back to the world frame
-        ox, oy, cos, sin = frame
-        base = np.empty((steps, 9))
-        np.copyto(base, poses[:, :9])
-        xy = _xy_pairs(base, steps, 3)
-        np.multiply(xy, complex(cos, sin), xy)
-        np.add(xy[:, 0], complex(ox, oy), xy[:, 0])
-        out[:, :3] = base[:, :3]
-        pair[:, :3, :, 0] = base[:, 3:].reshape(steps, 2, 3).transpose(1, 2, 0)
-    np.copyto(pair[:, 3:], pair[:, :2])
-    angles = np.empty((3, steps, _JOINTS))  # contiguous rows: atan2 and asin write them fastest
-    _columns_to_euler(cols, angles)
-    np.copyto(out[:, 3:].reshape(steps, _JOINTS, 3).transpose(2, 0, 1), angles)
-    return out
+    return _StatesPlan(poses.shape[0]).run(poses, frame, dtype)
 
 
 def rotation_6d_to_euler_into(d6: np.ndarray, out: np.ndarray) -> None:
@@ -461,24 +556,26 @@ def rotation_6d_to_euler_into(d6: np.ndarray, out: np.ndarray) -> None:
 
     The rotation of :func:`hrc_envs.predict.representation.pose6d_to_state` (Gram-Schmidt, then
     ``b = asin(R02)``, ``a = atan2(-R12, R22)``, ``c = atan2(-R01, R00)``), in the form of
-    :func:`_columns_to_euler`.
+    :func:`_euler_calls`.
     """
     shape = d6.shape[1:]
     cols = np.empty((10, *shape))
     pair = cols.reshape(2, 5, *shape)
     np.copyto(pair[:, :3], d6.reshape(2, 3, *shape))
     np.copyto(pair[:, 3:], pair[:, :2])
-    _columns_to_euler(cols, out)
+    for fn, args in _euler_calls(cols, out):
+        fn(*args)
 
 
 _TINY = 1e-300  # added to |c1 x c2|^2: exactly parallel columns give finite angles
 
 
-def _columns_to_euler(cols: np.ndarray, angles: np.ndarray) -> None:
-    """Intrinsic XYZ Euler angles ``a, b, c`` of 6-D rotations, written to ``angles [3, ...]``
-    (rad; contiguous rows are written fastest), from ``cols [10, ...]``: the float64 rows
-    ``x1 y1 z1 x1 y1 x2 y2 z2 x2 y2`` of the rotations' two columns ``c1``, ``c2`` (each
-    column's first two components repeated, so that the cross product's factors are views).
+def _euler_calls(cols: np.ndarray, angles: np.ndarray) -> list[_Call]:
+    """The calls that write the intrinsic XYZ Euler angles ``a, b, c`` of 6-D rotations to
+    ``angles [3, ...]`` (rad; contiguous rows are written fastest) from ``cols [10, ...]``: the
+    float64 rows ``x1 y1 z1 x1 y1 x2 y2 z2 x2 y2`` of the rotations' two columns ``c1``, ``c2``
+    (each column's first two components repeated, so that the cross product's factors are
+    views).
 
     Gram-Schmidt makes ``u = c1 / |c1|``, ``v`` (``c2`` minus its part along ``u``, normed) and
     ``u x v = w / |w|`` with ``w = c1 x c2`` and ``|w| = |c1| |c2 - (c2.u) u|``. Every angle is
@@ -487,22 +584,28 @@ def _columns_to_euler(cols: np.ndarray, angles: np.ndarray) -> None:
     c1 (c1.c2) - c2 |c1|^2``; both sides of each ratio carry the same positive factor). The
     same maths as the reference in 13 whole-array operations instead of about 30, and no
     division by a norm. ``|w_x| <= |w|`` holds in floating point too (``sqrt(fl(x^2)) = |x|``
-    and the sum of squares is at least ``fl(w_x^2)``), so ``asin`` needs no clamp.
+    and the sum of squares is at least ``fl(w_x^2)``), so ``asin`` needs no clamp. The
+    components are multiplied in pairs, so columns must stay within about 1e-75 and 1e75 in
+    size (the network's are of order one).
     """
     work = np.empty((10, *cols.shape[1:]))
     # rows: w (0-2), -w_y (3), scratch (4-6), |w| (7), then atan2's x (w_z and x1 |w|, rows 2 and
     # 8) and y (-w_y and (c1 x w)_x, rows 3 and 9): both atan2 in one call on rows 6 apart
     w, q, s, neg_wy = work[0:3], work[4:7], work[7], work[3]
-    np.multiply(cols[1:4], cols[7:10], w)  # y1 z2, z1 x2, x1 y2
-    np.multiply(cols[2:5], cols[6:9], q)  # z1 y2, x1 z2, y1 x2
-    np.subtract(q[1], w[1], neg_wy)
-    np.subtract(w, q, w)  # w = c1 x c2
-    np.multiply(w, w, q)
-    np.add.reduce(q, axis=0, out=s, initial=_TINY)
-    np.sqrt(s, s)  # |w|
-    np.divide(w[0], s, q[0])
-    np.arcsin(q[0], angles[1])  # b = asin(R02)
-    np.multiply(cols[1:3], work[2:4], q[:2])  # y1 w_z, -z1 w_y
-    np.add(q[0], q[1], work[9])  # (c1 x w)_x
-    np.multiply(cols[0], s, work[8])  # x1 |w|
-    np.arctan2(work[3::6], work[2::6], angles[0::2])  # a = atan2(-R12, R22), c = atan2(-R01, R00)
+    sum_of_squares = functools.partial(np.add.reduce, axis=0, out=s, initial=_TINY)
+    return [
+        (np.multiply, (cols[1:4], cols[7:10], w)),  # y1 z2, z1 x2, x1 y2
+        (np.multiply, (cols[2:5], cols[6:9], q)),  # z1 y2, x1 z2, y1 x2
+        (np.subtract, (q[1], w[1], neg_wy)),
+        (np.subtract, (w, q, w)),  # w = c1 x c2
+        (np.multiply, (w, w, q)),
+        (sum_of_squares, (q,)),
+        (np.sqrt, (s, s)),  # |w|
+        (np.divide, (w[0], s, q[0])),
+        (np.arcsin, (q[0], angles[1])),  # b = asin(R02)
+        (np.multiply, (cols[1:3], work[2:4], q[:2])),  # y1 w_z, -z1 w_y
+        (np.add, (q[0], q[1], work[9])),  # (c1 x w)_x
+        (np.multiply, (cols[0], s, work[8])),  # x1 |w|
+        # a = atan2(-R12, R22), c = atan2(-R01, R00)
+        (np.arctan2, (work[3::6], work[2::6], angles[0::2])),
+    ]

@@ -66,7 +66,6 @@ from hrc_envs.predict.cpu_kernel import (
     Frame,
     NumpyKernel,
     NumpyWeights,
-    poses_to_states,
     prepare_history,
     relative_goal_features_into,
     rotation_6d_to_euler_into,
@@ -621,13 +620,13 @@ _NUMPY_DTYPES = (torch.float32, torch.float64)
 _TORCH_DTYPE = {np.dtype(np.float32): torch.float32, np.dtype(np.float64): torch.float64}
 
 
-def _states_numpy(poses: np.ndarray, frame: Frame) -> np.ndarray:
-    """Model-frame poses ``[T, 129]`` to world MoGaze states, converted in float64 and cast
-    back to the poses' dtype."""
-    return poses_to_states(poses, frame, poses.dtype)
+def _states_numpy(kernel: NumpyKernel, poses: np.ndarray, frame: Frame) -> np.ndarray:
+    """Model-frame poses ``[T, 129]`` to world MoGaze states, converted in float64 (in
+    ``kernel``'s work buffers) and cast back to the poses' dtype."""
+    return kernel.to_states(poses, frame, poses.dtype)
 
 
-def _world_numpy(poses: np.ndarray, frame: Frame) -> np.ndarray:
+def _world_numpy(_kernel: NumpyKernel, poses: np.ndarray, frame: Frame) -> np.ndarray:
     """Model-frame poses ``[T, 129]`` to the world (:func:`from_heading_frame`): a new array of
     the same dtype."""
     out = poses.copy()
@@ -1133,17 +1132,16 @@ class RecurrentPredictor(MotionPredictor):
         horizon: int,
         controls: Tensor | None,
         goal: Tensor | None,
-        convert: Callable[[np.ndarray, Frame], np.ndarray],
+        convert: Callable[[NumpyKernel, np.ndarray, Frame], np.ndarray],
     ) -> np.ndarray:
         """One checked history ``[k, 66]`` (float32 or float64, the model's dtype) on
-        :class:`~hrc_envs.predict.cpu_kernel.NumpyKernel`: ``convert(frames [horizon, 129],
-        frame)`` of the frames in the model frame (the history's dtype) and that frame, as
-        plain floats.
+        :class:`~hrc_envs.predict.cpu_kernel.NumpyKernel`: ``convert(kernel, frames [horizon,
+        129], frame)`` of the frames in the model frame (the history's dtype) and that frame,
+        as plain floats.
 
         ``controls [1, horizon, C]`` and ``goal`` (``[1, 6]`` or ``[1, horizon, 6]``, world) are
         checked; they enter as in :meth:`_rollout_fast`.
         """
-        inputs, frame, velocity, heading = self._prepare_array(history)
         terms: dict[str, np.ndarray] = {}
         if controls is not None:
             u = self._pad(controls.detach())[0]
@@ -1160,9 +1158,14 @@ class RecurrentPredictor(MotionPredictor):
             goals = g if g.ndim == 2 else (g,) * horizon
         kernel = self._numpy_kernel(_TORCH_DTYPE[history.dtype])
         try:  # converted before the kernel goes back to the pool: the frames are its buffers
+            inputs, frame, velocity, heading = kernel.prepare(
+                history,
+                heading_relative=self.heading_relative,
+                velocity_input=self.velocity_input,
+            )
             kernel.start(inputs, frame, velocity)
             if not terms and goals is None:
-                return convert(kernel.run(horizon), heading)
+                return convert(kernel, kernel.run(horizon), heading)
             frames = kernel.run(
                 horizon,
                 terms.get("pose"),
@@ -1172,7 +1175,7 @@ class RecurrentPredictor(MotionPredictor):
                 goals,
                 heading,
             )
-            return convert(frames, heading)
+            return convert(kernel, frames, heading)
         finally:
             self._numpy_kernel_done(kernel)
 
