@@ -100,7 +100,9 @@ class NumpyKernel:
     :meth:`step` alternates between two rows (the environments' stepper); :meth:`run` (a whole
     rollout without controls or goals) steps along a *tape* of ``horizon + 1`` rows, so the
     predicted frames are left in place, with no copy per step. The encoder's and the tape's
-    calls are built once per length and kept for the next call of the same length.
+    calls are built once per length and kept for the next call of the same length, and so are
+    the buffers and calls of :meth:`prepare` (history to inputs) and :meth:`to_states` (frames
+    to MoGaze states) for a single-history rollout.
 
     Args:
         weights: the model's :class:`NumpyWeights`.
