@@ -170,10 +170,9 @@ class MotionPredictor(nn.Module, abc.ABC):
             return p.dtype
         return None
 
-    def _check_history(self, history: Any, *, finite: bool = True) -> Tensor:
-        """``history`` validated (``finite=False``: all but the NaN/inf test, which the caller
-        then makes, see :meth:`_nonfinite_history`). Shape and dtype are read once: this runs
-        on every rollout, where each torch attribute read costs about a microsecond."""
+    def _check_history(self, history: Any) -> Tensor:
+        """``history`` validated. Shape and dtype are read once: this runs on every rollout,
+        where each torch attribute read costs about a microsecond."""
         if not isinstance(history, Tensor):
             raise InvalidInputError(
                 f"{type(self).__name__}: history must be a torch.Tensor [B, k, {STATE_DIM}], "
@@ -207,7 +206,7 @@ class MotionPredictor(nn.Module, abc.ABC):
                 f"{weights}; convert one of them (history.to({weights}) or "
                 f"model.to({dtype}))"
             )
-        if finite and not _all_finite(history, dtype):
+        if not _all_finite(history, dtype):
             self._nonfinite_history(history)
         return history
 
