@@ -13,7 +13,11 @@ Prints, next to the thesis's figures (section 5.6.3, an i7 laptop):
    (target <= 15) on a handful of handover problems, in ms and ms per iteration (thesis: about 2 s
    per 100 iterations). The step is taken two ways: the human moves as *planned* (its next state
    is the plan's first; the re-solve sees the world the plan expected) and as *recorded* (the
-   episode's next frame: the prediction error of one step enters, as in a real MPC loop).
+   episode's next frame: the prediction error of one step enters, as in a real MPC loop). And the
+   re-solve's human model is built two ways: *continued* (:meth:`HumanModel.advanced`: the
+   predictor keeps its recurrent state and continues after the executed step, the observed frame
+   replacing the predicted one) and *re-encoded* (a new model from the moved history window, as
+   ``handover_task`` builds it from an episode).
 
 Ratios are measured in the same run (each against a forward+backward timed right before it), so
 they hold across machines; absolute times depend on the machine and its load (printed). Times are
@@ -278,8 +282,10 @@ def main() -> None:
     # 4. cold and warm solves
     options = SolverOptions(max_iter=args.max_iter, max_wall_time=args.time_limit)
     cold_it, cold_ms, ok_cold = [], [], 0
-    warm: dict[str, dict[str, list[float]]] = {
-        k: {"iterations": [], "ms": [], "met": []} for k in ("planned", "recorded")
+    warm: dict[tuple[str, str], dict[str, list[float]]] = {
+        (how, human_as): {"iterations": [], "ms": [], "met": []}
+        for how in ("continued", "re-encoded")
+        for human_as in ("planned", "recorded")
     }
     out["solves"] = []
     print(f"\nsolves ({len(episodes)} handover problems, both agents, 'ours' weights):")
@@ -295,8 +301,12 @@ def main() -> None:
                                           "ms": cold_ms[-1], "met": cold.success},
         }  # fmt: skip
         line = f"  episode {ep.index}: cold {cold.status} {cold.iterations} it {cold_ms[-1]:.0f} ms"
-        for human_as, acc in warm.items():
+        xh = problem.split(cold.warm_start.x)[0].reshape(problem.horizon, -1)  # type: ignore[union-attr]
+        for (how, human_as), acc in warm.items():
             t2 = handover_task(_step(ep, cold, human_as), pred)
+            if how == "continued":
+                observed = None if human_as == "planned" else ep.future[0]
+                t2 = dataclasses.replace(t2, human=t.human.advanced(xh[:1], observed))
             p2 = t2.problem(
                 t2.select("human", "robot", "joint"),
                 robot_previous_control=cold.controls_robot[0],
@@ -307,12 +317,13 @@ def main() -> None:
             acc["iterations"].append(w.iterations)
             acc["ms"].append(1e3 * w.solve_time_s)
             acc["met"].append(w.success)
-            record[f"warm_human_{human_as}"] = {
+            record[f"warm_{how}_human_{human_as}"] = {
                 "status": w.status, "iterations": w.iterations, "ms": 1e3 * w.solve_time_s,
                 "met": w.success, "shifted_start_violation": shifted,
             }  # fmt: skip
             line += (
-                f"; warm (human {human_as}, shifted start violates by {shifted:.3f}) {w.status} "
+                f"; warm ({how}, human {human_as}, shifted start violates by {shifted:.3f}) "
+                f"{w.status} "
                 f"{w.iterations} it {1e3 * w.solve_time_s:.0f} ms"
             )
         out["solves"].append(record)
@@ -327,14 +338,15 @@ def main() -> None:
         f"{statistics.median(cold_ms):.0f} ms, {per_it:.1f} ms per iteration (thesis about "
         f"{THESIS_MS_PER_ITERATION:.0f}), constraints met {ok_cold}/{len(episodes)}"
     )
-    for human_as, acc in warm.items():
+    for (how, human_as), acc in warm.items():
         med = statistics.median(acc["iterations"])
-        out[f"warm_human_{human_as}"] = {
+        out[f"warm_{how}_human_{human_as}"] = {
             "median_iterations": med, "median_ms": statistics.median(acc["ms"]),
             "met": int(sum(acc["met"])), "problems": len(episodes),
         }  # fmt: skip
         print(
-            f"  warm after one 50 ms step, human as {human_as}: median {med:.0f} iterations "
+            f"  warm after one 50 ms step, {how} human model, human as {human_as}: median "
+            f"{med:.0f} iterations "
             f"(target <= 15), median {statistics.median(acc['ms']):.0f} ms, constraints met "
             f"{int(sum(acc['met']))}/{len(episodes)}"
         )

@@ -36,6 +36,7 @@ from torch import Tensor
 from hrc_envs.errors import InvalidInputError
 from hrc_envs.kinematics.human import STATE_DIM
 from hrc_envs.predict.base import GOAL_DIM, MotionPredictor
+from hrc_envs.predict.recurrent import RecurrentState
 
 __all__ = ["HumanModel", "planning_predictor"]
 
@@ -164,6 +165,7 @@ class HumanModel:
         elif goal is not None:
             raise InvalidInputError(f"predictor {model.arch!r} takes no goal; pass goal=None")
         self._initial: Tensor | None = None
+        self._start: RecurrentState | None = None  # set by advanced(): continue, not re-encode
 
     @staticmethod
     def _planar_basis(model: MotionPredictor, history: Tensor, dtype: torch.dtype) -> Tensor:
@@ -197,10 +199,71 @@ class HumanModel:
         """The uncontrolled prediction ``[T, 66]`` (zero controls), computed once, no graph."""
         if self._initial is None:
             with torch.no_grad():
-                self._initial = self.model.rollout(self.history, self.horizon, None, self._goal(1))[
-                    0
-                ]
+                self._initial = self._predict(None)
         return self._initial
+
+    def _predict(self, u: Tensor | None) -> Tensor:
+        """The predictor's states ``[T, 66]`` for predictor-space controls ``u [T, D]``."""
+        batch_u = None if u is None else u[None]
+        if self._start is not None:
+            return self.model.rollout_from(self._start, self.horizon, batch_u, self._goal(1))[0]  # type: ignore[attr-defined]
+        return self.model.rollout(self.history, self.horizon, batch_u, self._goal(1))[0]
+
+    def _predictor_controls(self, x: Tensor) -> Tensor:
+        u = x.to(self.dtype) * self.control_scale
+        return u if self._basis is None else u @ self._basis
+
+    def advanced(
+        self, executed: np.ndarray | Tensor, observed: np.ndarray | Tensor | None = None
+    ) -> HumanModel:
+        """This model ``k`` steps later, for a receding-horizon re-solve.
+
+        ``executed [k, C]`` are the first ``k`` rows of the decision controls that were planned
+        (per-second units). A recurrent predictor *keeps its recurrent state*: the new model
+        continues the rollout after those ``k`` steps
+        (:meth:`~hrc_envs.predict.RecurrentPredictor.rollout_from`), with the same control basis
+        and model frame, so ``advanced(x[:k]).rollout(x[k:] + tail)`` reproduces the old plan's
+        states ``k`` steps on. Re-encoding the moved history window instead forgets the controls
+        and the oldest frames and starts the re-solve 2-18 cm away from the plan it is
+        warm-started from (``benchmarks/planner.py``). ``observed [66]`` (the human's state
+        actually observed after the ``k`` steps) replaces the predicted frame the next step
+        starts from (:meth:`~hrc_envs.predict.RecurrentPredictor.observe`). Predictors without
+        recurrent state (``zerovel``) get the moved history window, which continues them exactly.
+        The history window moves either way (``sample`` reads it)."""
+        x = torch.as_tensor(np.asarray(executed, dtype=np.float64)).to(self.dtype)
+        if x.ndim != 2 or x.shape[1] != self.controls_dim or not 1 <= x.shape[0] <= self.horizon:
+            raise InvalidInputError(
+                f"executed controls must have shape [k, {self.controls_dim}] with 1 <= k <= "
+                f"{self.horizon}, got {tuple(x.shape)}"
+            )
+        k = x.shape[0]
+        padded = torch.cat([x, x.new_zeros(self.horizon - k, self.controls_dim)])
+        with torch.no_grad():
+            planned = self.rollout(padded)[:k]
+        obs = None
+        if observed is not None:
+            obs = torch.as_tensor(np.asarray(observed, dtype=np.float64)).to(self.dtype)
+            if obs.shape != (STATE_DIM,):
+                raise InvalidInputError(
+                    f"observed must be one MoGaze state [{STATE_DIM}], got {tuple(obs.shape)}"
+                )
+        frames = planned.clone()
+        if obs is not None:
+            frames[-1] = obs
+        new = copy.copy(self)
+        new._initial = None
+        new.history = torch.cat([self.history[0, k:], frames])[None]
+        if self.additive:
+            return new
+        with torch.no_grad():
+            state = self._start if self._start is not None else self.model.encode(self.history)
+            u = self._predictor_controls(x)
+            for t in range(k):
+                _, state = self.model.step(state, u[t][None], self._goal(1))
+            if obs is not None:
+                state = self.model.observe(state, obs[None])  # type: ignore[attr-defined]
+        new._start = state
+        return new
 
     def rollout(self, x: Tensor) -> Tensor:
         """Human states ``[T, 66]`` for decision controls ``x [T, C]`` (per-second units).
@@ -212,16 +275,14 @@ class HumanModel:
                 f"human controls must have shape [{self.horizon}, {self.controls_dim}], got "
                 f"{tuple(x.shape)}"
             )
-        u = x.to(self.dtype) * self.control_scale
-        if self._basis is not None:
-            u = u @ self._basis
+        u = self._predictor_controls(x)
         if self.additive:
             offset = torch.cumsum(u, dim=0)
             pad = STATE_DIM - offset.shape[-1]
             if pad:
                 offset = torch.cat([offset, offset.new_zeros(self.horizon, pad)], dim=-1)
             return self.initial() + offset
-        return self.model.rollout(self.history, self.horizon, u[None], self._goal(1))[0]
+        return self._predict(u)
 
     def sample(
         self, count: int, std: float, generator: torch.Generator | None = None

@@ -91,8 +91,15 @@ class SolverOptions:
             1e-4, most solves at the 200 limit) to a median of 51 on 8 validation episodes
             (all 8 meeting Table 5.2's criteria).
         hessian_memory: L-BFGS memory (``limited_memory_max_history``).
-        mu_strategy: ipopt's barrier update (``"adaptive"`` or ``"monotone"``).
-        warm_mu_init: initial barrier parameter for warm starts.
+        mu_strategy: ipopt's barrier update (``"adaptive"`` or ``"monotone"``) of cold solves.
+        warm_mu_strategy, warm_mu_init: the barrier update of warm starts and the barrier
+            parameter they start from. ipopt reads ``mu_init`` only with the monotone update;
+            with the adaptive one a warm start begins wherever the update puts it (the first
+            iterations raised it to 1e-3..1, pushing the iterates off the previous solution).
+            The default, monotone from 1e-5, removed the iteration-limit stops of warm
+            re-solves on the validation episodes (0 of 28 instead of 6 of 28 handover
+            re-solves after one step, median 32 against 31.5 iterations;
+            ``baselines/results/plan_solver_val/``).
         backend: ``"ipopt"``, ``"slsqp"`` (SciPy) or ``"auto"`` (ipopt if installed, else SLSQP).
         variables: what ipopt iterates on: ``"increments"`` (``z_t = u_t - u_{t-1}``, default:
             the objective becomes nearly ``||z||²``, so the L-BFGS Hessian starts close to the
@@ -111,7 +118,8 @@ class SolverOptions:
     acceptable_obj_change_tol: float = 1e-2
     hessian_memory: int = 10
     mu_strategy: Literal["adaptive", "monotone"] = "adaptive"
-    warm_mu_init: float = 1e-3
+    warm_mu_strategy: Literal["adaptive", "monotone"] = "monotone"
+    warm_mu_init: float = 1e-5
     backend: Literal["ipopt", "slsqp", "auto"] = "ipopt"
     variables: Literal["increments", "controls"] = "increments"
     print_level: int = 0
@@ -128,6 +136,11 @@ class SolverOptions:
             raise InvalidInputError(f"max_wall_time must be > 0 s, got {self.max_wall_time!r}")
         if self.backend not in ("ipopt", "slsqp", "auto"):
             raise InvalidInputError(f"unknown backend {self.backend!r}; valid: ipopt, slsqp, auto")
+        for name in ("mu_strategy", "warm_mu_strategy"):
+            if getattr(self, name) not in ("adaptive", "monotone"):
+                raise InvalidInputError(
+                    f"unknown {name} {getattr(self, name)!r}; valid: adaptive, monotone"
+                )
         if self.variables not in ("increments", "controls"):
             raise InvalidInputError(
                 f"unknown variables {self.variables!r}; valid: increments, controls"
@@ -469,6 +482,7 @@ def _solve_ipopt(
             warm_start_slack_bound_push=1e-6,
             warm_start_slack_bound_frac=1e-6,
             warm_start_mult_bound_push=1e-6,
+            mu_strategy=options.warm_mu_strategy,
             mu_init=options.warm_mu_init,
         )
         lam = np.asarray(warm.multipliers, dtype=float)

@@ -1225,6 +1225,21 @@ class RecurrentPredictor(MotionPredictor):
             out, heading = fast
             return out if heading is None else from_heading_frame(out, heading)
         state = self.encode(history, generator=generator)
+        return self._decode(state, horizon, controls, goal, from_state=False)
+
+    def _decode(
+        self,
+        state: RecurrentState,
+        horizon: int,
+        controls: Tensor | None,
+        goal: Tensor | None,
+        *,
+        from_state: bool,
+    ) -> Tensor:
+        """``horizon`` decoder steps from ``state``: ``[B, horizon, 129]`` in the world frame.
+
+        ``from_state``: a finite-difference placement takes its first difference against the
+        state's previous control (a continued rollout) instead of against zero (a fresh one)."""
         batch = state.frame.shape[0]
         controls = self._check_controls(controls, batch, horizon)
         goal = self._check_goal(goal, batch, horizon)
@@ -1232,7 +1247,16 @@ class RecurrentPredictor(MotionPredictor):
         if controls is not None:
             u_seq = self._pad(controls)
             if self._placement.uses_difference:
-                du_seq = torch.cat((u_seq[:, :1], u_seq[:, 1:] - u_seq[:, :-1]), dim=1)
+                first = u_seq[:, :1]
+                if from_state and state.controls is not None:
+                    first = first - state.controls[:, None]
+                du_seq = torch.cat((first, u_seq[:, 1:] - u_seq[:, :-1]), dim=1)
+        elif from_state and self._placement.uses_difference and state.controls is not None:
+            u_seq = torch.zeros_like(state.controls)[:, None].expand(batch, horizon, -1)
+            du_seq = torch.cat(
+                (-state.controls[:, None], u_seq.new_zeros(batch, horizon - 1, u_seq.shape[-1])),
+                dim=1,
+            )
         g = None if goal is None else goal_to_frame(goal, state.heading)
         g_seq = g is not None and g.dim() == 3
         w = self._weights()
@@ -1257,6 +1281,60 @@ class RecurrentPredictor(MotionPredictor):
             frames.append(x)
         out = torch.stack(frames, dim=1)
         return out if state.heading is None else from_heading_frame(out, state.heading)
+
+    def rollout_from(
+        self,
+        state: RecurrentState,
+        horizon: int,
+        controls: Tensor | None = None,
+        goal: Tensor | None = None,
+    ) -> Tensor:
+        """MoGaze states ``[B, horizon, 66]`` predicted from a state of :meth:`encode` or
+        :meth:`step` (or :meth:`observe`) instead of from a history.
+
+        ``rollout_from(encode(h), T, u)`` equals ``rollout(h, T, u)``; after ``k`` steps with the
+        controls ``u[:, :k]``, ``rollout_from(state, T - k, u[:, k:])`` continues that rollout
+        exactly (finite-difference placements difference against the state's last control). A
+        receding-horizon planner uses it to keep the human's recurrent state between re-solves
+        instead of re-encoding a moved history window. Differentiable with respect to
+        ``controls`` (the general, autograd path)."""
+        if not isinstance(state, RecurrentState):
+            raise InvalidInputError(
+                f"{type(self).__name__}.rollout_from needs a state from encode(), step() or "
+                f"observe(), got {type(state).__name__}"
+            )
+        horizon = self._check_horizon(horizon)
+        return pose6d_to_state(self._decode(state, horizon, controls, goal, from_state=True))
+
+    def observe(self, state: RecurrentState, observed: Tensor) -> RecurrentState:
+        """``state`` with its next input frame replaced by an observed MoGaze state ``[B, 66]``.
+
+        The recurrent state (what the network remembers of the past) is kept; the frame the next
+        step starts from becomes the observation, and PVRED's velocity input moves by the same
+        amount (the difference between observation and prediction), as if the step had
+        predicted the observation."""
+        if not isinstance(state, RecurrentState):
+            raise InvalidInputError(
+                f"{type(self).__name__}.observe needs a state from encode() or step(), got "
+                f"{type(state).__name__}"
+            )
+        obs = torch.as_tensor(observed, dtype=state.frame.dtype, device=state.frame.device)
+        if obs.shape != (state.frame.shape[0], STATE_DIM):
+            raise InvalidInputError(
+                f"observed must have shape [{state.frame.shape[0]}, {STATE_DIM}] (one MoGaze state "
+                f"per history), got {tuple(obs.shape)}"
+            )
+        frame, heading = state.frame, state.heading
+        world = frame if heading is None else from_heading_frame(frame, heading)
+        both = state_to_pose6d(torch.stack((obs, pose6d_to_state(world)), dim=1))  # [B, 2, 129]
+        if state.heading is not None:
+            both = to_heading_frame(both, state.heading)
+        # The network's 6-D rotations drift from orthonormal; the difference of the two
+        # orthonormalised poses moves the frame without snapping it (observing the prediction
+        # itself changes nothing).
+        delta = both[:, 0] - both[:, 1]
+        velocity = None if state.velocity is None else state.velocity + delta
+        return state._replace(frame=state.frame + delta, velocity=velocity)
 
     def _fast_rollout(
         self, history: Any, horizon: int, controls: Any, goal: Any, *, states: bool = False

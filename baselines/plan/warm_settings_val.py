@@ -1,0 +1,103 @@
+"""Validation-only comparison of warm-start settings for the MPC re-solve (issue 5's warm target).
+
+    python baselines/plan/warm_settings_val.py --episodes 14 --out baselines/results/plan_solver_val/warm_handover.json
+
+For each of the first ``--episodes`` handover episodes of the *validation* list (the test episodes
+are never used to choose settings): a cold solve with the defaults (both agents free, 'ours'
+weights, shipped PVRED), then one 50 ms step (Pepper as planned; the human as planned or as
+recorded), then the re-solve warm-started from the shifted plan, once per setting. The re-solve's
+human model is the cold one advanced by the executed step (``HumanModel.advanced``: the
+predictor's recurrent state is kept). Prints and writes, per setting, the iteration counts, their
+median and how many hit the iteration limit.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import statistics
+import sys
+from pathlib import Path
+from typing import Any
+
+import torch
+
+from hrc_envs.episodes import load_episodes
+from hrc_envs.plan import (
+    SolverOptions,
+    handover_task,
+    planning_predictor,
+    shift_warm_start,
+    solve,
+)
+from hrc_envs.predict import load_pretrained
+
+SETTINGS: dict[str, dict[str, Any]] = {
+    "adaptive (ipopt ignores mu_init)": {"warm_mu_strategy": "adaptive"},
+    "monotone, mu_init 1e-4": {"warm_mu_strategy": "monotone", "warm_mu_init": 1e-4},
+    "monotone, mu_init 1e-5": {"warm_mu_strategy": "monotone", "warm_mu_init": 1e-5},
+}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--episodes", type=int, default=14)
+    parser.add_argument("--max-iter", type=int, default=200)
+    parser.add_argument("--out", type=Path, default=None)
+    args = parser.parse_args(argv)
+    torch.set_num_threads(1)
+    predictor = planning_predictor(load_pretrained("pvred"))
+    episodes = load_episodes("handover", args.episodes, split="val")
+    runs: dict[str, dict[str, list[Any]]] = {
+        name: {"iterations": [], "met": []} for name in SETTINGS
+    }
+    cold_iterations = []
+    for ep in episodes:
+        task = handover_task(ep, predictor)
+        problem = task.problem(task.select("human", "robot", "joint"))
+        cold = solve(problem, SolverOptions(max_iter=args.max_iter, max_wall_time=600.0))
+        cold_iterations.append(cold.iterations)
+        if cold.warm_start is None:
+            continue
+        xh = problem.split(cold.warm_start.x)[0].reshape(problem.horizon, -1)  # type: ignore[union-attr]
+        line = f"episode {ep.index}: cold {cold.status} {cold.iterations}"
+        for human_as in ("planned", "recorded"):
+            observed = None if human_as == "planned" else ep.future[0]
+            moved = dataclasses.replace(ep, robot_start=cold.robot[0])
+            later = dataclasses.replace(
+                handover_task(moved, predictor), human=task.human.advanced(xh[:1], observed)
+            )
+            p2 = later.problem(
+                later.select("human", "robot", "joint"),
+                robot_previous_control=cold.controls_robot[0],
+            )
+            for name, changes in SETTINGS.items():
+                options = SolverOptions(max_iter=args.max_iter, max_wall_time=600.0, **changes)
+                warm = solve(p2, options, warm=shift_warm_start(p2, cold, 1))
+                runs[name]["iterations"].append(warm.iterations)
+                runs[name]["met"].append(bool(warm.success))
+                line += f"; {human_as}, {name}: {warm.status} {warm.iterations}"
+        print(line, flush=True)
+    results: dict[str, Any] = {"cold_iterations": cold_iterations}
+    for name, run in runs.items():
+        its = run["iterations"]
+        results[name] = {
+            "iterations": its,
+            "median": statistics.median(its) if its else None,
+            "at_cap": sum(i >= args.max_iter for i in its),
+            "met": sum(run["met"]),
+            "solves": len(its),
+        }
+        print(name, {k: v for k, v in results[name].items() if k != "iterations"}, flush=True)
+    if args.out is not None:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        command = "python baselines/plan/warm_settings_val.py " + " ".join(
+            sys.argv[1:] if argv is None else argv
+        )
+        args.out.write_text(json.dumps({"command": command, "results": results}, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
