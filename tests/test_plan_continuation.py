@@ -109,3 +109,37 @@ def test_advanced_checks_its_arguments(predictor) -> None:  # type: ignore[no-un
         model.advanced(np.zeros((T + 1, 3)))
     with pytest.raises(InvalidInputError, match="observed must be one MoGaze state"):
         model.advanced(np.zeros((1, 3)), np.zeros(3))
+
+
+def test_a_shrinking_re_solve_starts_on_the_tail_of_the_previous_plan(predictor) -> None:  # type: ignore[no-untyped-def]
+    from hrc_envs.kinematics.pepper import PepperKinematics
+    from hrc_envs.plan import Problem, shift_warm_start
+    from hrc_envs.plan.result import WarmStart
+
+    start = np.r_[0.0, 1.2, 0.0, PepperKinematics().home_arm.numpy()]
+    model = HumanModel(predictor, _history(), T, basis="planar")
+    problem = Problem(model, start, [])
+    rng = np.random.default_rng(3)
+    x = 0.2 * rng.standard_normal(problem.n)
+    before = problem.shoot(x)
+    xh, xr = problem.split(x)
+    later = model.advanced(xh.reshape(T, 3)[:1], shrink=True)
+    assert later.horizon == T - 1
+    assert np.allclose(later.previous_control, xh.reshape(T, 3)[0])
+    p2 = Problem(later, before.robot[0].numpy(), [], robot_previous_control=xr.reshape(T, 7)[0])
+    moved = shift_warm_start(p2, WarmStart(x, np.zeros(problem.m), None, None), 1)
+    after = p2.shoot(moved.x)
+    assert torch.allclose(after.human, before.human[1:], atol=1e-10)
+    assert torch.allclose(after.robot, before.robot[1:], atol=1e-10)
+    # the objective's first differences are taken against the executed controls
+    rest_h, rest_r = xh.reshape(T, 3)[1:], xr.reshape(T, 7)[1:]
+    expected = 10.0 * (
+        np.sum(np.diff(xh.reshape(T, 3), axis=0) ** 2) + problem.epsilon * np.sum(rest_h**2)
+    ) + 10.0 * (
+        np.sum(np.diff(xr.reshape(T, 7), axis=0) ** 2) + problem.epsilon * np.sum(rest_r**2)
+    )
+    assert p2.objective(moved.x) == pytest.approx(expected, rel=1e-12)
+    with pytest.raises(InvalidInputError, match="leaves nothing to plan"):
+        model.advanced(np.zeros((T, 3)), shrink=True)
+    with pytest.raises(InvalidInputError, match="variables"):
+        shift_warm_start(p2, WarmStart(np.zeros(problem.n + 10), None, None, None), 1)

@@ -1,14 +1,16 @@
 """Validation-only comparison of warm-start settings for the MPC re-solve (issue 5's warm target).
 
-    python baselines/plan/warm_settings_val.py --episodes 14 --out baselines/results/plan_solver_val/warm_handover.json
+    python baselines/plan/warm_settings_val.py --first 0 --episodes 7 --out baselines/results/plan_solver_val/warm_handover_0.json
+    python baselines/plan/warm_settings_val.py --first 7 --episodes 7 --out baselines/results/plan_solver_val/warm_handover_7.json
 
-For each of the first ``--episodes`` handover episodes of the *validation* list (the test episodes
-are never used to choose settings): a cold solve with the defaults (both agents free, 'ours'
-weights, shipped PVRED), then one 50 ms step (Pepper as planned; the human as planned or as
-recorded), then the re-solve warm-started from the shifted plan, once per setting. The re-solve's
-human model is the cold one advanced by the executed step (``HumanModel.advanced``: the
-predictor's recurrent state is kept). Prints and writes, per setting, the iteration counts, their
-median and how many hit the iteration limit.
+For each handover episode ``first .. first + episodes - 1`` of the *validation* list (the test
+episodes are never used to choose settings): a cold solve with the defaults (both agents free,
+'ours' weights, shipped PVRED), then one 50 ms step (Pepper as planned; the human as planned or as
+recorded), then the re-solve warm-started from the moved plan, once per setting and horizon. The
+re-solve's human model is the cold one advanced by the executed step (``HumanModel.advanced``:
+the predictor keeps its recurrent state), with the same 40-step horizon (receding) or one step
+shorter (shrinking: the handover time stays fixed). Prints and writes, per setting and horizon,
+the iteration counts, their median and how many hit the iteration limit.
 """
 
 from __future__ import annotations
@@ -34,23 +36,31 @@ from hrc_envs.plan import (
 from hrc_envs.predict import load_pretrained
 
 SETTINGS: dict[str, dict[str, Any]] = {
-    "adaptive (ipopt ignores mu_init)": {"warm_mu_strategy": "adaptive"},
-    "monotone, mu_init 1e-4": {"warm_mu_strategy": "monotone", "warm_mu_init": 1e-4},
-    "monotone, mu_init 1e-5": {"warm_mu_strategy": "monotone", "warm_mu_init": 1e-5},
+    "adaptive mu (ignores mu_init), L-BFGS init 1": {
+        "warm_mu_strategy": "adaptive",
+        "warm_hessian_init": 1.0,
+    },
+    "monotone mu from 1e-5, L-BFGS init 1": {"warm_hessian_init": 1.0},
+    "monotone mu from 1e-5, L-BFGS init 100": {"warm_hessian_init": 100.0},
+    "monotone mu from 1e-5, L-BFGS init 1000": {"warm_hessian_init": 1000.0},
 }
+HORIZONS = ("receding", "shrinking")
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--episodes", type=int, default=14)
+    parser.add_argument("--first", type=int, default=0, help="first validation episode")
+    parser.add_argument("--episodes", type=int, default=7)
     parser.add_argument("--max-iter", type=int, default=200)
     parser.add_argument("--out", type=Path, default=None)
     args = parser.parse_args(argv)
     torch.set_num_threads(1)
     predictor = planning_predictor(load_pretrained("pvred"))
-    episodes = load_episodes("handover", args.episodes, split="val")
+    episodes = load_episodes("handover", args.first + args.episodes, split="val")[args.first :]
     runs: dict[str, dict[str, list[Any]]] = {
-        name: {"iterations": [], "met": []} for name in SETTINGS
+        f"{name}, {horizon}": {"iterations": [], "met": []}
+        for horizon in HORIZONS
+        for name in SETTINGS
     }
     cold_iterations = []
     for ep in episodes:
@@ -64,20 +74,21 @@ def main(argv: list[str] | None = None) -> int:
         line = f"episode {ep.index}: cold {cold.status} {cold.iterations}"
         for human_as in ("planned", "recorded"):
             observed = None if human_as == "planned" else ep.future[0]
-            moved = dataclasses.replace(ep, robot_start=cold.robot[0])
-            later = dataclasses.replace(
-                handover_task(moved, predictor), human=task.human.advanced(xh[:1], observed)
-            )
-            p2 = later.problem(
-                later.select("human", "robot", "joint"),
-                robot_previous_control=cold.controls_robot[0],
-            )
-            for name, changes in SETTINGS.items():
-                options = SolverOptions(max_iter=args.max_iter, max_wall_time=600.0, **changes)
-                warm = solve(p2, options, warm=shift_warm_start(p2, cold, 1))
-                runs[name]["iterations"].append(warm.iterations)
-                runs[name]["met"].append(bool(warm.success))
-                line += f"; {human_as}, {name}: {warm.status} {warm.iterations}"
+            for horizon in HORIZONS:
+                human = task.human.advanced(xh[:1], observed, shrink=horizon == "shrinking")
+                moved = dataclasses.replace(ep, robot_start=cold.robot[0])
+                later = dataclasses.replace(handover_task(moved, predictor), human=human)
+                p2 = later.problem(
+                    later.select("human", "robot", "joint"),
+                    robot_previous_control=cold.controls_robot[0],
+                )
+                for name, changes in SETTINGS.items():
+                    options = SolverOptions(max_iter=args.max_iter, max_wall_time=600.0, **changes)
+                    warm = solve(p2, options, warm=shift_warm_start(p2, cold, 1))
+                    key = f"{name}, {horizon}"
+                    runs[key]["iterations"].append(warm.iterations)
+                    runs[key]["met"].append(bool(warm.success))
+                    line += f"; {human_as}, {key}: {warm.status} {warm.iterations}"
         print(line, flush=True)
     results: dict[str, Any] = {"cold_iterations": cold_iterations}
     for name, run in runs.items():

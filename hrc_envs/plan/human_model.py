@@ -166,6 +166,9 @@ class HumanModel:
             raise InvalidInputError(f"predictor {model.arch!r} takes no goal; pass goal=None")
         self._initial: Tensor | None = None
         self._start: RecurrentState | None = None  # set by advanced(): continue, not re-encode
+        self.previous_control: np.ndarray | None = None
+        """``[C]`` the decision control executed last (set by :meth:`advanced`; None: zeros), the
+        human's ``u_{-1}`` in the planner's finite-difference objective."""
 
     @staticmethod
     def _planar_basis(model: MotionPredictor, history: Tensor, dtype: torch.dtype) -> Tensor:
@@ -214,7 +217,11 @@ class HumanModel:
         return u if self._basis is None else u @ self._basis
 
     def advanced(
-        self, executed: np.ndarray | Tensor, observed: np.ndarray | Tensor | None = None
+        self,
+        executed: np.ndarray | Tensor,
+        observed: np.ndarray | Tensor | None = None,
+        *,
+        shrink: bool = False,
     ) -> HumanModel:
         """This model ``k`` steps later, for a receding-horizon re-solve.
 
@@ -229,7 +236,9 @@ class HumanModel:
         actually observed after the ``k`` steps) replaces the predicted frame the next step
         starts from (:meth:`~hrc_envs.predict.RecurrentPredictor.observe`). Predictors without
         recurrent state (``zerovel``) get the moved history window, which continues them exactly.
-        The history window moves either way (``sample`` reads it)."""
+        The history window moves either way (``sample`` reads it). ``shrink``: the new model's
+        horizon is ``k`` steps shorter, so that it ends when this one does (a shrinking-horizon
+        MPC towards a fixed handover time); else it keeps the horizon (a receding one)."""
         x = torch.as_tensor(np.asarray(executed, dtype=np.float64)).to(self.dtype)
         if x.ndim != 2 or x.shape[1] != self.controls_dim or not 1 <= x.shape[0] <= self.horizon:
             raise InvalidInputError(
@@ -237,6 +246,10 @@ class HumanModel:
                 f"{self.horizon}, got {tuple(x.shape)}"
             )
         k = x.shape[0]
+        if shrink and k >= self.horizon:
+            raise InvalidInputError(
+                f"shrinking a {self.horizon}-step horizon by {k} steps leaves nothing to plan"
+            )
         padded = torch.cat([x, x.new_zeros(self.horizon - k, self.controls_dim)])
         with torch.no_grad():
             planned = self.rollout(padded)[:k]
@@ -252,6 +265,8 @@ class HumanModel:
             frames[-1] = obs
         new = copy.copy(self)
         new._initial = None
+        new.horizon = self.horizon - k if shrink else self.horizon
+        new.previous_control = x[-1].numpy().astype(np.float64)
         new.history = torch.cat([self.history[0, k:], frames])[None]
         if self.additive:
             return new

@@ -155,6 +155,13 @@ class Problem:
         self.robot_controls_fixed = fixed_r
         prev = np.zeros(CONTROL_DIM) if robot_previous_control is None else robot_previous_control
         self.robot_previous_control = np.asarray(prev, dtype=np.float64).reshape(CONTROL_DIM)
+        # the human's u_{-1}: the control a continued human model last executed, else zeros
+        human_prev = getattr(human, "previous_control", None) if self.n_human else None
+        self.human_previous_control = (
+            np.zeros(self.human_dim)
+            if human_prev is None
+            else np.asarray(human_prev, dtype=np.float64).reshape(self.human_dim)
+        )
         if human_bound is not None:
             hb = np.asarray(human_bound, dtype=np.float64).reshape(-1)
             if hb.size not in (1, max(1, self.human_dim)) or not bool(np.all(hb > 0)):
@@ -269,7 +276,7 @@ class Problem:
         xh, xr = self.split(x)
         value = 0.0
         if xh is not None:
-            value += self.weights.human * fd_metric(xh, None, self.epsilon)
+            value += self.weights.human * fd_metric(xh, self.human_previous_control, self.epsilon)
         if xr is not None:
             value += self.weights.robot * fd_metric(xr, self.robot_previous_control, self.epsilon)
         return value
@@ -279,7 +286,10 @@ class Problem:
         xh, xr = self.split(x)
         parts = []
         if xh is not None:
-            parts.append(self.weights.human * fd_metric_gradient(xh, None, self.epsilon).ravel())
+            parts.append(
+                self.weights.human
+                * fd_metric_gradient(xh, self.human_previous_control, self.epsilon).ravel()
+            )
         if xr is not None:
             parts.append(
                 self.weights.robot

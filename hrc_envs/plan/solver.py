@@ -100,6 +100,12 @@ class SolverOptions:
             re-solves on the validation episodes (0 of 28 instead of 6 of 28 handover
             re-solves after one step, median 32 against 31.5 iterations;
             ``baselines/results/plan_solver_val/``).
+        warm_hessian_init: the multiple of the identity ipopt's L-BFGS Hessian starts from in a
+            warm start (``limited_memory_init_val``; cold solves keep ipopt's 1). A warm start
+            carries no curvature pairs, and a previous "acceptable" plan is feasible but not a
+            KKT point (its dual infeasibility is often 10 or more), so with 1 the first step is
+            tens of units long and throws the iterate far off the plan it started from; a
+            larger value makes the first steps short until the L-BFGS pairs carry curvature.
         backend: ``"ipopt"``, ``"slsqp"`` (SciPy) or ``"auto"`` (ipopt if installed, else SLSQP).
         variables: what ipopt iterates on: ``"increments"`` (``z_t = u_t - u_{t-1}``, default:
             the objective becomes nearly ``||z||²``, so the L-BFGS Hessian starts close to the
@@ -120,6 +126,7 @@ class SolverOptions:
     mu_strategy: Literal["adaptive", "monotone"] = "adaptive"
     warm_mu_strategy: Literal["adaptive", "monotone"] = "monotone"
     warm_mu_init: float = 1e-5
+    warm_hessian_init: float = 100.0
     backend: Literal["ipopt", "slsqp", "auto"] = "ipopt"
     variables: Literal["increments", "controls"] = "increments"
     print_level: int = 0
@@ -151,6 +158,7 @@ class SolverOptions:
             "acceptable_tol",
             "acceptable_obj_change_tol",
             "warm_mu_init",
+            "warm_hessian_init",
         ):
             value = getattr(self, name)
             if not (isinstance(value, int | float) and value > 0):
@@ -194,8 +202,9 @@ def result_at(
 class _Increments:
     """The solver's variables: control increments, ``x = offset + M z`` per agent block.
 
-    Within each agent's block ``x_t = u_{-1} + sum_{k <= t} z_k`` (``u_{-1}``: zero for the
-    human, the robot's previous control), so the finite-difference objective is
+    Within each agent's block ``x_t = u_{-1} + sum_{k <= t} z_k`` (``u_{-1}``: the agent's
+    previous control, :attr:`Problem.robot_previous_control` and
+    :attr:`Problem.human_previous_control`), so the finite-difference objective is
     ``alpha ||z||²`` plus the small ``epsilon`` term: its Hessian is nearly a multiple of the
     identity, which is what ipopt's limited-memory Hessian assumes at its start. Finite variable
     bounds become linear rows ``lb <= offset + M z <= ub``. (Scaling each block by
@@ -212,6 +221,7 @@ class _Increments:
         if problem.n_human:
             self.blocks.append((0, problem.human_dim))
             self.scales.append(1.0)
+            offset[: problem.n_human] = np.tile(problem.human_previous_control, T)
         if problem.n_robot:
             self.blocks.append((problem.n_human, 7))
             self.scales.append(1.0)
@@ -484,6 +494,7 @@ def _solve_ipopt(
             warm_start_mult_bound_push=1e-6,
             mu_strategy=options.warm_mu_strategy,
             mu_init=options.warm_mu_init,
+            limited_memory_init_val=options.warm_hessian_init,
         )
         lam = np.asarray(warm.multipliers, dtype=float)
         lower = np.zeros(n) if warm.lower is None else np.asarray(warm.lower, dtype=float)
