@@ -14,10 +14,12 @@ Prints, next to the thesis's figures (section 5.6.3, an i7 laptop):
    per 100 iterations). The step is taken two ways: the human moves as *planned* (its next state
    is the plan's first; the re-solve sees the world the plan expected) and as *recorded* (the
    episode's next frame: the prediction error of one step enters, as in a real MPC loop). And the
-   re-solve's human model is built two ways: *continued* (:meth:`HumanModel.advanced`: the
+   re-solve is set up three ways: the human model *continued* (:meth:`HumanModel.advanced`: the
    predictor keeps its recurrent state and continues after the executed step, the observed frame
-   replacing the predicted one) and *re-encoded* (a new model from the moved history window, as
-   ``handover_task`` builds it from an episode).
+   replacing the predicted one) over a *shrinking* horizon (one step shorter: the handover time
+   stays where it was, as the env's trajopt controller plans it) or a *receding* one (the same 40
+   steps: the handover moves 50 ms later), and *re-encoded* (a new model from the moved history
+   window, as ``handover_task`` builds it from an episode) over a receding horizon.
 
 Ratios are measured in the same run (each against a forward+backward timed right before it), so
 they hold across machines; absolute times depend on the machine and its load (printed). Times are
@@ -141,6 +143,11 @@ def _step(ep, cold, human_as: str):  # type: ignore[no-untyped-def]
         future=np.concatenate([ep.future[1:], ep.future[-1:]]),
         robot_start=cold.robot[0],
     )
+
+
+def _key(how: str) -> str:
+    """``"continued, shrinking"`` -> ``"continued_shrinking"`` (JSON keys)."""
+    return how.replace(", ", "_").replace("-", "")
 
 
 def _machine(threads: int) -> dict[str, Any]:
@@ -284,7 +291,7 @@ def main() -> None:
     cold_it, cold_ms, ok_cold = [], [], 0
     warm: dict[tuple[str, str], dict[str, list[float]]] = {
         (how, human_as): {"iterations": [], "ms": [], "met": []}
-        for how in ("continued", "re-encoded")
+        for how in ("continued, shrinking", "continued, receding", "re-encoded, receding")
         for human_as in ("planned", "recorded")
     }
     out["solves"] = []
@@ -304,9 +311,10 @@ def main() -> None:
         xh = problem.split(cold.warm_start.x)[0].reshape(problem.horizon, -1)  # type: ignore[union-attr]
         for (how, human_as), acc in warm.items():
             t2 = handover_task(_step(ep, cold, human_as), pred)
-            if how == "continued":
+            if how.startswith("continued"):
                 observed = None if human_as == "planned" else ep.future[0]
-                t2 = dataclasses.replace(t2, human=t.human.advanced(xh[:1], observed))
+                human = t.human.advanced(xh[:1], observed, shrink=how.endswith("shrinking"))
+                t2 = dataclasses.replace(t2, human=human)
             p2 = t2.problem(
                 t2.select("human", "robot", "joint"),
                 robot_previous_control=cold.controls_robot[0],
@@ -317,7 +325,7 @@ def main() -> None:
             acc["iterations"].append(w.iterations)
             acc["ms"].append(1e3 * w.solve_time_s)
             acc["met"].append(w.success)
-            record[f"warm_{how}_human_{human_as}"] = {
+            record[f"warm_{_key(how)}_human_{human_as}"] = {
                 "status": w.status, "iterations": w.iterations, "ms": 1e3 * w.solve_time_s,
                 "met": w.success, "shifted_start_violation": shifted,
             }  # fmt: skip
@@ -340,7 +348,7 @@ def main() -> None:
     )
     for (how, human_as), acc in warm.items():
         med = statistics.median(acc["iterations"])
-        out[f"warm_{how}_human_{human_as}"] = {
+        out[f"warm_{_key(how)}_human_{human_as}"] = {
             "median_iterations": med, "median_ms": statistics.median(acc["ms"]),
             "met": int(sum(acc["met"])), "problems": len(episodes),
         }  # fmt: skip

@@ -237,7 +237,7 @@ def _sub_lines(result: dict[str, Any]) -> list[str]:
                 )
                 for key, target in (
                     ("cold", "cold_median_iterations"),
-                    ("warm_continued_human_recorded", "warm_median_iterations"),
+                    ("warm_continued_shrinking_human_recorded", "warm_median_iterations"),
                 ):
                     lines.append(
                         f"{'  planner: ' + key + ' solve, median iterations / ms':58s} "

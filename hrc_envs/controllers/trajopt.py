@@ -470,7 +470,9 @@ class TrajOptController:
         if k < 0:
             return None
         if old.n == problem.n and old.m == problem.m and old.horizon == problem.horizon:
-            return shift_warm_start(problem, previous, k)
+            return shift_warm_start(problem, previous, k)  # receding horizon
+        if k > 0 and old.horizon - k == problem.horizon:
+            return shift_warm_start(problem, previous, k)  # shrinking: drops the executed steps
         xh, xr = old.split(np.asarray(previous.warm_start.x, dtype=float))
         T = problem.horizon
 

@@ -96,16 +96,16 @@ class SolverOptions:
             parameter they start from. ipopt reads ``mu_init`` only with the monotone update;
             with the adaptive one a warm start begins wherever the update puts it (the first
             iterations raised it to 1e-3..1, pushing the iterates off the previous solution).
-            The default, monotone from 1e-5, removed the iteration-limit stops of warm
-            re-solves on the validation episodes (0 of 28 instead of 6 of 28 handover
-            re-solves after one step, median 32 against 31.5 iterations;
-            ``baselines/results/plan_solver_val/``).
         warm_hessian_init: the multiple of the identity ipopt's L-BFGS Hessian starts from in a
             warm start (``limited_memory_init_val``; cold solves keep ipopt's 1). A warm start
             carries no curvature pairs, and a previous "acceptable" plan is feasible but not a
             KKT point (its dual infeasibility is often 10 or more), so with 1 the first step is
             tens of units long and throws the iterate far off the plan it started from; a
-            larger value makes the first steps short until the L-BFGS pairs carry curvature.
+            larger value keeps the first steps short until the L-BFGS pairs carry curvature.
+            The warm defaults (monotone from 1e-5, 1000) were chosen on 14 validation handovers,
+            28 re-solves after one 50 ms step (``baselines/results/plan_solver_val/``): over a
+            shrinking horizon median 16.5 iterations, none at the limit, against 19 and 2 at
+            the limit with the adaptive update and 1; over a receding one 23.5 against 32 and 5.
         backend: ``"ipopt"``, ``"slsqp"`` (SciPy) or ``"auto"`` (ipopt if installed, else SLSQP).
         variables: what ipopt iterates on: ``"increments"`` (``z_t = u_t - u_{t-1}``, default:
             the objective becomes nearly ``||z||²``, so the L-BFGS Hessian starts close to the
@@ -126,7 +126,7 @@ class SolverOptions:
     mu_strategy: Literal["adaptive", "monotone"] = "adaptive"
     warm_mu_strategy: Literal["adaptive", "monotone"] = "monotone"
     warm_mu_init: float = 1e-5
-    warm_hessian_init: float = 100.0
+    warm_hessian_init: float = 1000.0
     backend: Literal["ipopt", "slsqp", "auto"] = "ipopt"
     variables: Literal["increments", "controls"] = "increments"
     print_level: int = 0
