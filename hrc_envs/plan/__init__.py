@@ -7,6 +7,20 @@ optimised together under the task constraints, solved with ipopt.
     task = handover_task(episode, predictor)          # an Episode of load_episodes("handover")
     result = run_method("ours", task)                 # PlanResult: controls, trajectories, status
 
+A receding- or shrinking-horizon re-solve (MPC) after executing the plan's first step: continue the
+human model (it keeps the predictor's recurrent state; ``observed`` is the human's new state) and
+warm-start from the moved plan::
+
+    problem = task.problem(task.select("human", "robot", "joint"))
+    plan = solve(problem)
+    xh = problem.split(plan.warm_start.x)[0].reshape(problem.horizon, -1)
+    later = dataclasses.replace(
+        task, human=task.human.advanced(xh[:1], observed, shrink=True), robot_start=plan.robot[0]
+    )
+    p2 = later.problem(later.select("human", "robot", "joint"),
+                       robot_previous_control=plan.controls_robot[0])
+    plan = solve(p2, warm=shift_warm_start(p2, plan, 1))
+
 Building blocks: :class:`Problem` (decision variables, shooting, objective
 ``alpha^H ||u^H||²_A + alpha^R ||u^R||²_A``, bounds), the constraints of
 :mod:`hrc_envs.plan.constraints` (``g <= 0`` everywhere), :class:`ConstraintEvaluator` (one rollout
