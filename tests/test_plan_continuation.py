@@ -26,9 +26,13 @@ def predictor():  # type: ignore[no-untyped-def]
     return planning_predictor(build_predictor("pvred", hidden=16))
 
 
-@pytest.mark.parametrize("placement", ["fd_input", "pose", "hidden_fd"])
-def test_rollout_from_continues_a_controlled_rollout_exactly(predictor, placement) -> None:  # type: ignore[no-untyped-def]
-    model = predictor.with_controls(placement)
+@pytest.mark.parametrize(
+    "arch, placement",
+    [("pvred", "fd_input"), ("pvred", "pose"), ("pvred", "hidden_fd"), ("residual", "pose_fd")],
+)
+def test_rollout_from_continues_a_controlled_rollout_exactly(predictor, arch, placement) -> None:  # type: ignore[no-untyped-def]
+    base = predictor if arch == "pvred" else planning_predictor(build_predictor(arch, hidden=16))
+    model = base.with_controls(placement)
     history = torch.as_tensor(_history())[None]
     u = 0.05 * torch.randn(
         1, T, model.controls_dim, dtype=torch.float64, generator=torch.Generator().manual_seed(1)
@@ -143,3 +147,12 @@ def test_a_shrinking_re_solve_starts_on_the_tail_of_the_previous_plan(predictor)
         model.advanced(np.zeros((T, 3)), shrink=True)
     with pytest.raises(InvalidInputError, match="variables"):
         shift_warm_start(p2, WarmStart(np.zeros(problem.n + 10), None, None, None), 1)
+
+
+def test_warm_start_options_are_checked() -> None:
+    from hrc_envs.plan import SolverOptions
+
+    with pytest.raises(InvalidInputError, match="unknown warm_mu_strategy 'fast'"):
+        SolverOptions(warm_mu_strategy="fast")  # type: ignore[arg-type]
+    with pytest.raises(InvalidInputError, match="warm_hessian_init must be > 0"):
+        SolverOptions(warm_hessian_init=0.0)
