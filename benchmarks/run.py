@@ -104,10 +104,16 @@ def vector_scaling(sizes: list[int], steps: int, single_rate: float) -> list[dic
     rows = []
     for n in sizes:
         vec = HRCVectorEnv(ENV_ID, n)
+        # Every sub-env builds one MuJoCo world per chair layout and participant on first use:
+        # visit each episode once before timing, as benchmarks/envs.py does for the single env
+        # (whose rate is the reference), so the timed steps compare like with like.
+        for env in vec.envs:
+            for i in range(len(env.episodes)):
+                env.reset(options={"episode": i})
         vec.reset(seed=0)
         rng = np.random.default_rng(n)
         actions = rng.uniform(-1, 1, (steps + 45, n, 8))
-        for t in range(45):  # through the first resets (every sub-env builds its worlds)
+        for t in range(45):  # warm-up steps
             vec.step_list(actions[t])
         predictor_time, reset_time = [0.0], [0.0]
         inner, inner_reset = vec._step_humans, vec._reset_one
@@ -137,8 +143,8 @@ def vector_scaling(sizes: list[int], steps: int, single_rate: float) -> list[dic
                 "vector_steps_per_s": steps / wall,
                 "ratio_to_single_env": rate / single_rate,
                 "predictor_share": predictor_time[0] / wall,
-                # sub-env resets (a sub-env's first episode in a layout x participant builds
-                # its MuJoCo world; the human's row is re-encoded at the next predictor call)
+                # sub-env resets (worlds built before timing; the human's row is re-encoded at
+                # the next predictor call)
                 "reset_share": reset_time[0] / wall,
                 "ms_per_sub_env_step_outside_predictor": (wall - predictor_time[0])
                 / (n * steps)
@@ -270,7 +276,7 @@ def table(result: dict[str, Any]) -> str:
         )
         if "reset_share" in row:
             lines.append(
-                f"{'  share in sub-env resets (world builds)':58s} {row['reset_share']:12.0%}"
+                f"{'  share in sub-env resets (worlds prebuilt)':58s} {row['reset_share']:12.0%}"
             )
     m = result["memory"]
     lines.append(
