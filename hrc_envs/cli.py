@@ -127,7 +127,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     rollout.add_argument("--human", default="goal", help="human controller: replay, forecast, goal")
     rollout.add_argument(
-        "--forecast-every", type=int, default=5, help="score a human forecast every N steps (0: off)"
+        "--forecast-every",
+        type=int,
+        default=5,
+        help="score a human forecast every N steps (0: off)",
     )
     rollout.add_argument("--workers", type=int, default=1, help="worker processes")
     rollout.add_argument("--ray-address", default=None, help="run on this Ray cluster")

@@ -12,13 +12,11 @@ the handover constraints, and the wall time.
 from __future__ import annotations
 
 import argparse
-import json
-import statistics
-import sys
 import time
 from pathlib import Path
 
 import torch
+from validation import summary, write_record
 
 from hrc_envs.episodes import load_episodes
 from hrc_envs.plan import SolverOptions, handover_task, planning_predictor, solve
@@ -54,19 +52,12 @@ def main(argv: list[str] | None = None) -> int:
             iterations.append(result.iterations)
             met += bool(result.success)
         results[name] = {
-            "iterations": iterations,
-            "median": statistics.median(iterations),
-            "at_cap": sum(i >= args.max_iter for i in iterations),
-            "met": met,
+            **summary(iterations, met, args.max_iter),
             "seconds": time.perf_counter() - started,
         }
         print(name, results[name], flush=True)
     if args.out is not None:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        command = "python baselines/plan/solver_settings_val.py " + " ".join(
-            sys.argv[1:] if argv is None else argv
-        )
-        args.out.write_text(json.dumps({"command": command, "results": results}, indent=1))
+        write_record(args.out, "baselines/plan/solver_settings_val.py", argv, results)
     return 0
 
 

@@ -17,13 +17,11 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
-import statistics
-import sys
 from pathlib import Path
 from typing import Any
 
 import torch
+from validation import summary, write_record
 
 from hrc_envs.episodes import load_episodes
 from hrc_envs.plan import (
@@ -93,20 +91,10 @@ def main(argv: list[str] | None = None) -> int:
     results: dict[str, Any] = {"cold_iterations": cold_iterations}
     for name, run in runs.items():
         its = run["iterations"]
-        results[name] = {
-            "iterations": its,
-            "median": statistics.median(its) if its else None,
-            "at_cap": sum(i >= args.max_iter for i in its),
-            "met": sum(run["met"]),
-            "solves": len(its),
-        }
+        results[name] = {**summary(its, sum(run["met"]), args.max_iter), "solves": len(its)}
         print(name, {k: v for k, v in results[name].items() if k != "iterations"}, flush=True)
     if args.out is not None:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        command = "python baselines/plan/warm_settings_val.py " + " ".join(
-            sys.argv[1:] if argv is None else argv
-        )
-        args.out.write_text(json.dumps({"command": command, "results": results}, indent=1))
+        write_record(args.out, "baselines/plan/warm_settings_val.py", argv, results)
     return 0
 
 

@@ -469,10 +469,10 @@ class TrajOptController:
         k = step - self._plan_step
         if k < 0:
             return None
-        if old.n == problem.n and old.m == problem.m and old.horizon == problem.horizon:
-            return shift_warm_start(problem, previous, k)  # receding horizon
-        if k > 0 and old.horizon - k == problem.horizon:
-            return shift_warm_start(problem, previous, k)  # shrinking: drops the executed steps
+        receding = old.n == problem.n and old.m == problem.m and old.horizon == problem.horizon
+        shrinking = k > 0 and old.horizon - k == problem.horizon  # drops the executed steps
+        if receding or shrinking:
+            return shift_warm_start(problem, previous, k)
         xh, xr = old.split(np.asarray(previous.warm_start.x, dtype=float))
         T = problem.horizon
 

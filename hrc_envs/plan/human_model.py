@@ -223,7 +223,7 @@ class HumanModel:
         *,
         shrink: bool = False,
     ) -> HumanModel:
-        """This model ``k`` steps later, for a receding-horizon re-solve.
+        """This model ``k`` steps later, for a receding- or shrinking-horizon re-solve.
 
         ``executed [k, C]`` are the first ``k`` rows of the decision controls that were planned
         (per-second units). A recurrent predictor *keeps its recurrent state*: the new model
@@ -231,7 +231,7 @@ class HumanModel:
         (:meth:`~hrc_envs.predict.RecurrentPredictor.rollout_from`), with the same control basis
         and model frame, so ``advanced(x[:k]).rollout(x[k:] + tail)`` reproduces the old plan's
         states ``k`` steps on. Re-encoding the moved history window instead forgets the controls
-        and the oldest frames and starts the re-solve 2-18 cm away from the plan it is
+        and the oldest frames and starts the re-solve up to 26 cm away from the plan it is
         warm-started from (``benchmarks/planner.py``). ``observed [66]`` (the human's state
         actually observed after the ``k`` steps) replaces the predicted frame the next step
         starts from (:meth:`~hrc_envs.predict.RecurrentPredictor.observe`). Predictors without
@@ -250,9 +250,6 @@ class HumanModel:
             raise InvalidInputError(
                 f"shrinking a {self.horizon}-step horizon by {k} steps leaves nothing to plan"
             )
-        padded = torch.cat([x, x.new_zeros(self.horizon - k, self.controls_dim)])
-        with torch.no_grad():
-            planned = self.rollout(padded)[:k]
         obs = None
         if observed is not None:
             obs = torch.as_tensor(np.asarray(observed, dtype=np.float64)).to(self.dtype)
@@ -260,24 +257,28 @@ class HumanModel:
                 raise InvalidInputError(
                     f"observed must be one MoGaze state [{STATE_DIM}], got {tuple(obs.shape)}"
                 )
-        frames = planned.clone()
-        if obs is not None:
-            frames[-1] = obs
         new = copy.copy(self)
         new._initial = None
         new.horizon = self.horizon - k if shrink else self.horizon
         new.previous_control = x[-1].numpy().astype(np.float64)
-        new.history = torch.cat([self.history[0, k:], frames])[None]
-        if self.additive:
-            return new
         with torch.no_grad():
-            state = self._start if self._start is not None else self.model.encode(self.history)
-            u = self._predictor_controls(x)
-            for t in range(k):
-                _, state = self.model.step(state, u[t][None], self._goal(1))
-            if obs is not None:
-                state = self.model.observe(state, obs[None])  # type: ignore[attr-defined]
-        new._start = state
+            if self.additive:
+                padded = torch.cat([x, x.new_zeros(self.horizon - k, self.controls_dim)])
+                frames = self.rollout(padded)[:k].clone()
+            else:
+                state = self._start if self._start is not None else self.model.encode(self.history)
+                u = self._predictor_controls(x)
+                steps = []
+                for t in range(k):
+                    frame, state = self.model.step(state, u[t][None], self._goal(1))
+                    steps.append(frame[0])
+                frames = torch.stack(steps)
+                if obs is not None:
+                    state = self.model.observe(state, obs[None])  # type: ignore[attr-defined]
+                new._start = state
+        if obs is not None:
+            frames[-1] = obs
+        new.history = torch.cat([self.history[0, k:], frames])[None]
         return new
 
     def rollout(self, x: Tensor) -> Tensor:

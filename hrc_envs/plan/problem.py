@@ -156,7 +156,9 @@ class Problem:
         prev = np.zeros(CONTROL_DIM) if robot_previous_control is None else robot_previous_control
         self.robot_previous_control = np.asarray(prev, dtype=np.float64).reshape(CONTROL_DIM)
         # the human's u_{-1}: the control a continued human model last executed, else zeros
-        human_prev = getattr(human, "previous_control", None) if self.n_human else None
+        human_prev = (
+            human.previous_control if self.n_human and isinstance(human, HumanModel) else None
+        )
         self.human_previous_control = (
             np.zeros(self.human_dim)
             if human_prev is None

@@ -1243,20 +1243,16 @@ class RecurrentPredictor(MotionPredictor):
         batch = state.frame.shape[0]
         controls = self._check_controls(controls, batch, horizon)
         goal = self._check_goal(goal, batch, horizon)
+        fd = self._placement.uses_difference
+        previous = state.controls if from_state and fd else None
+        if controls is None and previous is not None:  # the last control drops to zero
+            controls = previous.new_zeros(batch, horizon, self._controls)
         u_seq = du_seq = None
         if controls is not None:
             u_seq = self._pad(controls)
-            if self._placement.uses_difference:
-                first = u_seq[:, :1]
-                if from_state and state.controls is not None:
-                    first = first - state.controls[:, None]
+            if fd:
+                first = u_seq[:, :1] if previous is None else u_seq[:, :1] - previous[:, None]
                 du_seq = torch.cat((first, u_seq[:, 1:] - u_seq[:, :-1]), dim=1)
-        elif from_state and self._placement.uses_difference and state.controls is not None:
-            u_seq = torch.zeros_like(state.controls)[:, None].expand(batch, horizon, -1)
-            du_seq = torch.cat(
-                (-state.controls[:, None], u_seq.new_zeros(batch, horizon - 1, u_seq.shape[-1])),
-                dim=1,
-            )
         g = None if goal is None else goal_to_frame(goal, state.heading)
         g_seq = g is not None and g.dim() == 3
         w = self._weights()
