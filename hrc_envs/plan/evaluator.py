@@ -2,14 +2,18 @@
 
 For a decision vector ``x`` the evaluator
 
-1. shoots both agents once with autograd on (the human through the predictor, the robot through
-   f^R) and evaluates every nonlinear constraint on *detached copies* of the two trajectories;
+1. shoots both agents once: the human with :meth:`HumanModel.linearized` (a recurrent
+   predictor's decoder in NumPy, kept for its hand-written vector-Jacobian product, see
+   :mod:`hrc_envs.predict.adjoint`; other predictors under autograd), the robot through f^R under
+   autograd, and evaluates every nonlinear constraint on *detached copies* of the two
+   trajectories;
 2. for the Jacobian, back-propagates all rows at once through the constraint functions to the two
-   trajectories (``torch.autograd.grad(..., is_grads_batched=True)``: one vectorised backward
-   pass per group of constraints that read the same agents, so robot-only rows never traverse the
-   human's FK graph), then through the predictor only the rows that depend on the human, and through f^R the
-   rows that depend on the robot — again one batched pass each. Rows whose gradient with respect
-   to the human trajectory is zero are left out of the predictor pass (exactly, not by tolerance).
+   trajectories (``torch.autograd.grad(..., is_grads_batched=True)``, a plain backward for a
+   one-row group: one pass per group of constraints that read the same agents, so robot-only rows
+   never traverse the human's FK graph), then through the predictor only the rows that depend on
+   the human (the human model's pullback, all rows at once), and through f^R the rows that depend
+   on the robot — again one batched pass. Rows whose gradient with respect to the human
+   trajectory is zero are left out of the predictor pass (exactly, not by tolerance).
 3. Linear constraints (Pepper's arm limits) have a constant Jacobian, computed once.
 
 ipopt asks for the constraints, then the Jacobian, at the same ``x``: the forward pass (and its
@@ -186,14 +190,17 @@ class ConstraintEvaluator:
         if self._lin_rows.size:
             values[self._lin_rows] = self._lin_g0 + self._lin_J @ x
         if self._nonlinear:
-            xh = xr = None
-            if p.n_human:
-                xh = torch.as_tensor(x[: p.n_human], dtype=p.dtype).reshape(p.horizon, p.human_dim)
-                xh.requires_grad_(True)
+            pull_h = xr = None
+            if p.n_human:  # the predictor's pullback, not autograd (HumanModel.linearized)
+                assert p.human_model is not None
+                xh = x[: p.n_human].reshape(p.horizon, p.human_dim)
+                human, pull_h = p.human_model.linearized(xh)
+            else:
+                human = p.shoot_human(None)
             if p.n_robot:
                 xr = torch.as_tensor(x[p.n_human :], dtype=p.dtype).reshape(p.horizon, CONTROL_DIM)
                 xr.requires_grad_(True)
-            human, robot = p.shoot_tensors(xh, xr)
+            robot = p.shoot_robot(xr)
             h_leaf = human.detach().requires_grad_(True)
             r_leaf = robot.detach().requires_grad_(True)
             traj = p.trajectories(h_leaf, r_leaf)
@@ -202,7 +209,7 @@ class ConstraintEvaluator:
                 g = torch.cat([c.evaluate(traj).reshape(-1) for c in members])
                 values[self._nl_rows[rows_idx]] = g.detach().numpy()
                 groups.append(g)
-            run.graph = (xh, xr, human, robot, h_leaf, r_leaf, groups)
+            run.graph = (pull_h, xr, robot, h_leaf, r_leaf, groups)
         run.values = values
         self._pass = run
         self.stats.forwards += 1
@@ -219,7 +226,7 @@ class ConstraintEvaluator:
         """Per nonlinear constraint, its Jacobian over its columns ``[rows, cols]``."""
         p = self.problem
         assert run.graph is not None
-        xh, xr, human, robot, h_leaf, r_leaf, groups = run.graph
+        pull_h, xr, robot, h_leaf, r_leaf, groups = run.graph
         m_nl = self._nl_rows.size
         dtype = h_leaf.dtype
         dh = torch.zeros(m_nl, *h_leaf.shape, dtype=dtype)
@@ -231,21 +238,30 @@ class ConstraintEvaluator:
             leaves = [t for a, t in (("human", h_leaf), ("robot", r_leaf)) if a in key]
             if not leaves:
                 continue
-            eye = torch.eye(g.shape[0], dtype=dtype)
-            grads = torch.autograd.grad(
-                g, leaves, eye, is_grads_batched=True, allow_unused=True,
-                materialize_grads=True, retain_graph=k < last,  # groups share cached features
-            )  # fmt: skip
+            if g.shape[0] == 1:  # one row: a plain backward (vmap's batching costs a third more)
+                grads = tuple(
+                    gr[None]
+                    for gr in torch.autograd.grad(
+                        g[0], leaves, allow_unused=True, materialize_grads=True,
+                        retain_graph=k < last,
+                    )
+                )  # fmt: skip
+            else:
+                eye = torch.eye(g.shape[0], dtype=dtype)
+                grads = torch.autograd.grad(
+                    g, leaves, eye, is_grads_batched=True, allow_unused=True,
+                    materialize_grads=True, retain_graph=k < last,  # groups share cached features
+                )  # fmt: skip
             self.stats.backward_calls += 1
             index = torch.as_tensor(idx)
             for a, grad in zip([a for a in ("human", "robot") if a in key], grads, strict=True):
                 (dh if a == "human" else dr)[index] = grad
         jac_h = jac_r = None
-        if xh is not None:
+        if pull_h is not None:
             jac_h = torch.zeros(m_nl, p.n_human, dtype=dtype)
             needed = dh.flatten(1).abs().amax(1) > 0
             if bool(needed.any()):
-                (jh,) = torch.autograd.grad(human, xh, dh[needed], is_grads_batched=True)
+                jh = pull_h(dh[needed])
                 self.stats.backward_calls += 1
                 jac_h[needed] = jh.flatten(1)
         if xr is not None:

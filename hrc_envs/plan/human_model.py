@@ -27,7 +27,7 @@ with three numbers per step instead of the 129 of full-body controls.
 from __future__ import annotations
 
 import copy
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 import torch
@@ -35,8 +35,10 @@ from torch import Tensor
 
 from hrc_envs.errors import InvalidInputError
 from hrc_envs.kinematics.human import STATE_DIM
+from hrc_envs.predict.adjoint import decode_linearized, supports_linearized
 from hrc_envs.predict.base import GOAL_DIM, MotionPredictor
 from hrc_envs.predict.recurrent import RecurrentState
+from hrc_envs.predict.representation import from_heading_frame, pose6d_to_state
 
 __all__ = ["HumanModel", "planning_predictor"]
 
@@ -166,6 +168,7 @@ class HumanModel:
             raise InvalidInputError(f"predictor {model.arch!r} takes no goal; pass goal=None")
         self._initial: Tensor | None = None
         self._start: RecurrentState | None = None  # set by advanced(): continue, not re-encode
+        self._encoded: RecurrentState | None = None  # the history's encoder state (linearized)
         self.previous_control: np.ndarray | None = None
         """``[C]`` the decision control executed last (set by :meth:`advanced`; None: zeros), the
         human's ``u_{-1}`` in the planner's finite-difference objective."""
@@ -299,6 +302,56 @@ class HumanModel:
                 offset = torch.cat([offset, offset.new_zeros(self.horizon, pad)], dim=-1)
             return self.initial() + offset
         return self._predict(u)
+
+    def linearized(self, x: np.ndarray) -> tuple[Tensor, Callable[[Tensor], Tensor]]:
+        """States ``[T, 66]`` for decision controls ``x [T, C]`` and their pullback.
+
+        The pullback maps cotangents ``[k, T, 66]`` of the states to ``[k, T, C]`` of ``x``:
+        row ``i`` is ``cotangent[i] · d states / d x``, what a Jacobian needs for the ``k``
+        constraint rows that read the human. A recurrent predictor (evaluation mode, no goal
+        input) runs its decoder in NumPy and back-propagates through it by hand
+        (:mod:`hrc_envs.predict.adjoint`), from an encoder state computed once per model; only
+        the conversion to MoGaze states, one vectorised expression over the horizon, goes
+        through autograd. Other predictors go through autograd entirely (:meth:`rollout`). Both
+        give the same values and products to float64 rounding."""
+        x_np = np.asarray(x, dtype=np.float64)
+        if x_np.shape != (self.horizon, self.controls_dim):
+            raise InvalidInputError(
+                f"human controls must have shape [{self.horizon}, {self.controls_dim}], got "
+                f"{tuple(x_np.shape)}"
+            )
+        xt = torch.from_numpy(x_np).to(self.dtype)
+        if self.additive or not supports_linearized(self.model):
+            xt.requires_grad_(True)
+            states = self.rollout(xt)
+
+            def autograd_pullback(cotangent: Tensor) -> Tensor:
+                (grad,) = torch.autograd.grad(states, xt, cotangent, is_grads_batched=True)
+                return grad
+
+            return states, autograd_pullback
+        state = self._start
+        if state is None:
+            if self._encoded is None:
+                with torch.no_grad():
+                    self._encoded = self.model.encode(self.history)  # type: ignore[attr-defined]
+            state = self._encoded
+        with torch.no_grad():
+            u = self._predictor_controls(xt).numpy()
+        lin = decode_linearized(self.model, state, u, self.horizon)  # type: ignore[arg-type]
+        frames = torch.from_numpy(lin.frames).requires_grad_(True)
+        world = (
+            frames if state.heading is None else from_heading_frame(frames[None], state.heading)[0]
+        )
+        states = pose6d_to_state(world)
+        scale, basis = self.control_scale, self._basis
+
+        def decoder_pullback(cotangent: Tensor) -> Tensor:
+            (d_frames,) = torch.autograd.grad(states, frames, cotangent, is_grads_batched=True)
+            d_u = torch.from_numpy(lin.pullback(d_frames.numpy()))
+            return scale * (d_u if basis is None else d_u @ basis.T)
+
+        return states, decoder_pullback
 
     def sample(
         self, count: int, std: float, generator: torch.Generator | None = None

@@ -303,18 +303,24 @@ class Problem:
 
     def shoot_tensors(self, xh: Tensor | None, xr: Tensor | None) -> tuple[Tensor, Tensor]:
         """Human ``[T, 66]`` and robot ``[T, 8]`` states for torch controls (differentiable)."""
+        return self.shoot_human(xh), self.shoot_robot(xr)
+
+    def shoot_human(self, xh: Tensor | None) -> Tensor:
+        """Human states ``[T, 66]``: the optimised human's for controls ``xh``, else the fixed
+        prediction or trajectory (``xh`` ignored)."""
         if self.optimize_human:
             assert self.human_model is not None and xh is not None
-            human = self.human_model.rollout(xh)
-        elif self.human_model is not None:
-            human = self.human_model.initial()
-        else:
-            assert self._fixed_human is not None
-            human = self._fixed_human.to(self.dtype)
+            return self.human_model.rollout(xh)
+        if self.human_model is not None:
+            return self.human_model.initial()
+        assert self._fixed_human is not None
+        return self._fixed_human.to(self.dtype)
+
+    def shoot_robot(self, xr: Tensor | None) -> Tensor:
+        """Robot states ``[T, 8]`` for controls ``xr`` (the fixed controls when not optimised)."""
         ur = xr if self.optimize_robot else self.robot_controls_fixed
         assert ur is not None
-        robot = rollout_dynamics(self.robot_start, ur.to(self.dtype), self.dt)
-        return human, robot
+        return rollout_dynamics(self.robot_start, ur.to(self.dtype), self.dt)
 
     def trajectories(self, human: Tensor, robot: Tensor) -> Trajectories:
         """:class:`Trajectories` of given states (with this problem's kinematics)."""

@@ -1,0 +1,253 @@
+"""A recurrent predictor's decoder rollout with a hand-written vector-Jacobian product (NumPy).
+
+The planner needs, at every ipopt iteration, the predicted human trajectory for one control
+sequence and the products of a few cotangents (one per constraint row that reads the human) with
+its Jacobian. Under autograd a 40-step decoder rollout is about 1,500 small torch operations; at
+these sizes (hidden 128, one history) the dispatch and the graph bookkeeping cost several times
+the arithmetic: a forward pass with graph takes about 4x one without, and the batched backward
+as long again. :func:`decode_linearized` runs the same decoder steps as
+:meth:`RecurrentPredictor._advance` (evaluation mode: no dropout; no goal input) in NumPy, keeps
+the values the backward needs (the GRU gates of every step and layer), and
+:meth:`DecoderLinearization.pullback` back-propagates any number of cotangents at once through
+the recurrence: per step and layer two products of ``[k, rows] x [rows, H]`` and a dozen
+element-wise operations.
+
+Notation (one step, see :mod:`hrc_envs.predict.controls`)::
+
+    a = x + [pose term]        b = v + [velocity term]
+    gi = W_ih feat(a, b) + b_ih,  per layer: h' = GRU(gi, g, h [+ hidden term]),  [gi', g'] = F h' + f
+    d = gi'_top [+ output term],   x' = a + d (residual) or d,   v' = d
+
+with the GRU of :class:`torch.nn.GRU`: ``r, z = sigmoid(gi_rz + g_rz)``,
+``n = tanh(gi_n + r * g_n)``, ``h' = n + z (h - n)``. The backward is the exact transpose of
+these equations (tested against autograd to float64 rounding); the frames it starts from (the
+state after the encoder, or after earlier steps) are constants.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from scipy.special import expit
+
+from hrc_envs.predict.representation import POSE6D_DIM
+
+if TYPE_CHECKING:
+    from hrc_envs.predict.recurrent import RecurrentPredictor, RecurrentState
+
+__all__ = ["DecoderLinearization", "decode_linearized", "supports_linearized"]
+
+_P = POSE6D_DIM
+
+
+def supports_linearized(model: Any) -> bool:
+    """Whether :func:`decode_linearized` handles ``model``: a recurrent predictor in evaluation
+    mode without a goal input (the goal features' derivative is left to autograd)."""
+    from hrc_envs.predict.recurrent import RecurrentPredictor
+
+    return isinstance(model, RecurrentPredictor) and not model.training and not model.config.goal
+
+
+class DecoderLinearization:
+    """The decoder frames of one rollout and the values their vector-Jacobian product needs.
+
+    Attributes:
+        frames: ``[T, 129]`` the predicted internal poses in the model's frame (for PVRED the
+            heading frame of the state, else the world).
+    """
+
+    def __init__(
+        self,
+        model: RecurrentPredictor,
+        frames: np.ndarray,
+        tape: list[list[tuple[np.ndarray, ...]]],
+        weights: dict[str, Any],
+        controls_dim: int,
+    ) -> None:
+        self.frames = frames
+        self._model = model
+        self._tape = tape
+        self._w = weights
+        self._controls = controls_dim
+
+    def pullback(self, cotangent: np.ndarray) -> np.ndarray:
+        """``[k, T, 129]`` cotangents of :attr:`frames` -> ``[k, T, C]`` of the controls.
+
+        Row ``i`` of the result is ``cotangent[i] · d frames / d controls`` (summed over frames and
+        coordinates), for the controls as given to :func:`decode_linearized` (unpadded)."""
+        model, w, tape = self._model, self._w, self._tape
+        steps = len(tape)
+        cot = np.asarray(cotangent, dtype=self.frames.dtype)
+        if cot.ndim != 3 or cot.shape[1:] != self.frames.shape:
+            raise ValueError(
+                f"cotangent must have shape [k, {steps}, {_P}], got {tuple(cot.shape)}"
+            )
+        rows = cot.shape[0]
+        pl = model.placement
+        hidden = model.config.hidden
+        layers = model.config.layers
+        top = layers - 1
+        dtype = cot.dtype
+        natural = hidden if pl.target == "hidden" else _P
+        lam_u = np.zeros((rows, steps, natural), dtype)  # cotangent of u_k
+        lam_du = np.zeros((rows, steps, natural), dtype)  # of du_k = u_k - u_{k-1}
+        lam_x = np.zeros((rows, _P), dtype)  # of the frame entering the next step
+        lam_v = np.zeros((rows, _P), dtype) if model.velocity_input else None
+        lam_h = [np.zeros((rows, hidden), dtype) for _ in range(layers)]
+        lam_g = [np.zeros((rows, 3 * hidden), dtype) for _ in range(layers)]
+        fused, w_ih0, w_hh_top = w["fused"], w["w_ih0"], w["w_hh_top"]
+        h2 = 2 * hidden
+
+        def add(term: str | None, k: int, value: np.ndarray) -> None:
+            if term == "u":
+                lam_u[:, k, : value.shape[1]] += value
+            elif term == "du":
+                lam_du[:, k, : value.shape[1]] += value
+
+        for k in range(steps - 1, -1, -1):
+            lam_next = cot[:, k] + lam_x  # cotangent of x_{k+1}
+            lam_d = lam_next if lam_v is None else lam_next + lam_v
+            add(pl.output, k, lam_d)
+            lam_o = np.concatenate((lam_d, lam_g[top]), axis=1)
+            lam_hu = None
+            for layer in range(top, -1, -1):
+                r, z, n, h, g_n = tape[k][layer]
+                lam_hn = lam_o @ fused[layer] + lam_h[layer]
+                lam_z = lam_hn * (h - n)
+                lam_pre_n = lam_hn * (1.0 - z) * (1.0 - n * n)
+                lam_pre_r = lam_pre_n * g_n * r * (1.0 - r)
+                lam_pre_z = lam_z * z * (1.0 - z)
+                lam_gi = np.concatenate((lam_pre_r, lam_pre_z, lam_pre_n), axis=1)
+                lam_gh = lam_gi.copy()
+                lam_gh[:, h2:] *= r
+                lam_h[layer] = lam_hn * z
+                if layer == top and pl.hidden is not None:
+                    lam_hu = lam_h[layer] + lam_gh @ w_hh_top
+                lam_g[layer] = lam_gh
+                if layer > 0:
+                    lam_o = np.concatenate((lam_gi, lam_g[layer - 1]), axis=1)
+            if lam_hu is not None:
+                add(pl.hidden, k, lam_hu)
+            lam_feat = lam_gi @ w_ih0
+            lam_a = lam_next.copy() if model.residual else np.zeros_like(lam_next)
+            if model.velocity_input:
+                lam_a[:, 2:] += lam_feat[:, : _P - 2]
+                lam_b = lam_feat[:, _P - 2 : 2 * _P - 2]
+                add(pl.velocity, k, lam_b)
+                lam_v = lam_b
+            else:
+                lam_a += lam_feat[:, :_P]
+            add(pl.pose, k, lam_a)
+            lam_x = lam_a
+        # du_k = u_k - u_{k-1} (u_{-1} is the state's previous control, a constant)
+        lam_u += lam_du
+        lam_u[:, :-1] -= lam_du[:, 1:]
+        return lam_u[:, :, : self._controls]
+
+
+def _numpy_weights(model: RecurrentPredictor) -> dict[str, Any]:
+    w = model._weights()
+
+    def arr(t: Any) -> np.ndarray:
+        return t.detach().cpu().numpy()
+
+    return {
+        "w_ih0": arr(w.w_ih[0]),
+        "b_ih0": arr(w.b_ih[0]),
+        "fused": [arr(f) for f in w.fused_w],
+        "fused_b": [arr(b) for b in w.fused_b],
+        "w_hh_top": arr(w.w_hh[-1]),
+        "rows": model._rows,
+    }
+
+
+def decode_linearized(
+    model: RecurrentPredictor,
+    state: RecurrentState,
+    controls: np.ndarray | None,
+    horizon: int,
+) -> DecoderLinearization:
+    """``horizon`` decoder steps of ``model`` from ``state`` (one history) with ``controls
+    [horizon, C]`` (None: zeros), kept for :meth:`DecoderLinearization.pullback`.
+
+    The same steps as :meth:`RecurrentPredictor.rollout_from` (finite-difference placements
+    difference the first control against the state's previous one), equal to float64 rounding
+    (the products sum in another order). ``model`` must satisfy :func:`supports_linearized`."""
+    if not supports_linearized(model):
+        raise ValueError(
+            "decode_linearized needs a recurrent predictor in eval mode without a goal input"
+        )
+    if state.frame.shape[0] != 1:
+        raise ValueError(f"decode_linearized takes one history, got {state.frame.shape[0]}")
+    pl = model.placement
+    hidden, layers = model.config.hidden, model.config.layers
+    top = layers - 1
+    w = _numpy_weights(model)
+    dtype = w["w_ih0"].dtype
+    size = model.controls_dim
+    natural = hidden if pl.target == "hidden" else _P
+    u = np.zeros((horizon, natural), dtype)
+    if controls is not None:
+        c = np.asarray(controls, dtype=dtype)
+        if c.shape != (horizon, size):
+            raise ValueError(f"controls must have shape [{horizon}, {size}], got {c.shape}")
+        u[:, :size] = c
+    du = None
+    if pl.uses_difference:
+        du = np.empty_like(u)
+        du[1:] = u[1:] - u[:-1]
+        du[0] = u[0]
+        if state.controls is not None:
+            du[0] -= state.controls[0].detach().cpu().numpy()
+
+    def term(kind: str | None, k: int) -> np.ndarray | None:
+        if kind is None:
+            return None
+        return u[k] if kind == "u" else du[k]  # type: ignore[index]
+
+    x = state.frame[0].detach().cpu().numpy().astype(dtype)
+    v = None if state.velocity is None else state.velocity[0].detach().cpu().numpy().astype(dtype)
+    hs = [h[0].detach().cpu().numpy().astype(dtype) for h in state.hidden]
+    assert state.gates is not None  # evaluation mode
+    gs = [g[0].detach().cpu().numpy().astype(dtype) for g in state.gates]
+    fused, fused_b, rows = w["fused"], w["fused_b"], w["rows"]
+    h2 = 2 * hidden
+    frames = np.empty((horizon, _P), dtype)
+    tape: list[list[tuple[np.ndarray, ...]]] = []
+    for k in range(horizon):
+        a = x
+        t_pose = term(pl.pose, k)
+        if t_pose is not None:
+            a = a + t_pose
+        b = v
+        t_vel = term(pl.velocity, k)
+        if t_vel is not None:
+            b = b + t_vel  # type: ignore[operator]
+        feat = np.concatenate((a[2:], b)) if model.velocity_input else a  # type: ignore[arg-type]
+        gi = w["w_ih0"] @ feat + w["b_ih0"]
+        step: list[tuple[np.ndarray, ...]] = []
+        for layer in range(layers):
+            h, gh = hs[layer], gs[layer]
+            hu = term(pl.hidden, k) if layer == top else None
+            if hu is not None:
+                h = h + hu
+                gh = gh + w["w_hh_top"] @ hu
+            rz = expit(gi[:h2] + gh[:h2])
+            r, z = rz[:hidden], rz[hidden:]
+            g_n = gh[h2:]
+            n = np.tanh(gi[h2:] + r * g_n)
+            h_new = n + z * (h - n)
+            step.append((r, z, n, h, g_n))
+            o = fused[layer] @ h_new + fused_b[layer]
+            gi, gs[layer] = o[: rows[layer]], o[rows[layer] :]
+            hs[layer] = h_new
+        tape.append(step)
+        d = gi
+        t_out = term(pl.output, k)
+        if t_out is not None:
+            d = d + t_out
+        x = a + d if model.residual else d.copy()
+        v = d
+        frames[k] = x
+    return DecoderLinearization(model, frames, tape, w, size)
