@@ -7,8 +7,10 @@ Prints, next to the thesis's figures (section 5.6.3, an i7 laptop):
    SDF 4.7 + 10.5, joint collision 4.2 + 9.12);
 2. one forward and one forward+backward rollout of the predictor;
 3. all constraint values and Jacobians of one ipopt iteration of a handover problem, as a ratio to
-   one forward+backward rollout (target <= 3), and the same computed the thesis's way (one rollout
-   per constraint, one backward pass per row) with the speed-up;
+   one forward+backward rollout of the predictor under autograd (target <= 3) and to one
+   forward+pullback of :meth:`HumanModel.linearized` (the decoder in NumPy with its hand-written
+   backward, what the evaluator runs), and the same computed the thesis's way (one rollout
+   per constraint, one backward pass per row, under autograd) with the speed-up;
 4. cold solves (median ipopt iterations, target <= 100) and warm re-solves after one 50 ms step
    (target <= 15) on a handful of handover problems, in ms and ms per iteration (thesis: about 2 s
    per 100 iterations). The step is taken two ways: the human moves as *planned* (its next state
@@ -214,15 +216,24 @@ def main() -> None:
         out = hm.rollout(x)
         torch.autograd.grad(out[:, :3].sum(), x)
 
+    def forward_pullback() -> None:
+        """What the evaluator runs: the decoder in NumPy, one cotangent pulled back by hand."""
+        states, pullback = hm.linearized(np.zeros((hm.horizon, hm.controls_dim)))
+        cot = torch.zeros(1, *states.shape, dtype=states.dtype)
+        cot[0, :, :3] = 1.0
+        pullback(cot)
+
     t_fwd = _best_ms(forward, args.repeats)
     t_fb = _best_ms(forward_backward, args.repeats)
+    t_fp = _best_ms(forward_pullback, args.repeats)
     out["rollout_ms"] = {
         "horizon": hm.horizon, "controls": hm.controls_dim,
-        "forward": t_fwd, "forward_backward": t_fb,
+        "forward": t_fwd, "forward_backward": t_fb, "forward_pullback": t_fp,
     }  # fmt: skip
     print(
         f"\npredictor rollout (T={hm.horizon}, C_H={hm.controls_dim}): forward {t_fwd:.2f} ms, "
-        f"forward+backward {t_fb:.2f} ms"
+        f"forward+backward under autograd {t_fb:.2f} ms, forward+pullback by hand "
+        f"(HumanModel.linearized, what the evaluator runs) {t_fp:.2f} ms"
     )
 
     # 1. per constraint
@@ -268,6 +279,7 @@ def main() -> None:
         ev = problem.evaluator
         fresh = _fresh_x(problem, rng)
         t_fb_now = _best_ms(forward_backward, args.repeats)
+        t_fp_now = _best_ms(forward_pullback, args.repeats)
         t_ours = _best_ms(lambda ev=ev, fresh=fresh: _values_jacobian(ev, fresh()), args.repeats)
         t_thesis = _best_ms(
             lambda ev=ev, fresh=fresh: ev.jacobian_one_backward_per_row(fresh()),
@@ -277,13 +289,15 @@ def main() -> None:
         out["iteration"].append(
             {"aggregation": label, "rows": problem.m, "nonlinear_rows": nl, "ms": t_ours,
              "forward_backward_ms": t_fb_now, "ratio": t_ours / t_fb_now,
+             "forward_pullback_ms": t_fp_now, "ratio_to_forward_pullback": t_ours / t_fp_now,
              "thesis_way_ms": t_thesis, "speed_up": t_thesis / t_ours}
         )  # fmt: skip
         print(
             f"  {label}: {problem.m} rows ({nl} nonlinear), values + Jacobian {t_ours:.1f} ms = "
-            f"{t_ours / t_fb_now:.2f} x forward+backward ({t_fb_now:.1f} ms; target <= 3); "
-            f"thesis's way (a rollout per constraint, a backward per row) {t_thesis:.1f} ms: "
-            f"speed-up {t_thesis / t_ours:.1f} x"
+            f"{t_ours / t_fb_now:.2f} x forward+backward under autograd ({t_fb_now:.1f} ms; "
+            f"target <= 3), {t_ours / t_fp_now:.2f} x forward+pullback by hand "
+            f"({t_fp_now:.1f} ms); thesis's way (a rollout per constraint under autograd, a "
+            f"backward per row) {t_thesis:.1f} ms: speed-up {t_thesis / t_ours:.1f} x"
         )
 
     # 4. cold and warm solves
