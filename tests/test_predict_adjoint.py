@@ -7,6 +7,8 @@ placement, layer count and control size, from a fresh and from a continued state
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 import torch
@@ -14,9 +16,9 @@ import torch
 from hrc_envs.plan import HumanModel
 from hrc_envs.plan.toy import toy_episodes
 from hrc_envs.predict import build_predictor
-from hrc_envs.predict.adjoint import decode_linearized, supports_linearized
+from hrc_envs.predict.adjoint import StatesLinearization, decode_linearized, supports_linearized
 from hrc_envs.predict.controls import PLACEMENTS
-from hrc_envs.predict.representation import from_heading_frame
+from hrc_envs.predict.representation import HeadingFrame, from_heading_frame, pose6d_to_state
 
 T = 6
 CASES = [
@@ -127,3 +129,34 @@ def test_human_model_linearized_equals_its_autograd_rollout(history, arch, goal,
     np.testing.assert_allclose(pullback(cotangent).numpy(), expected.numpy(), rtol=1e-9, atol=1e-12)
     with pytest.raises(Exception, match=r"human controls must have shape"):
         hm.linearized(x[1:])
+
+
+@pytest.mark.parametrize("turned", [False, True])
+def test_states_conversion_and_pullback_equal_autograd(turned) -> None:  # type: ignore[no-untyped-def]
+    """Raw (not orthonormal) network poses, with and without PVRED's heading turn, including a
+    joint at gimbal lock and one with parallel 6-D columns (the clamped branches)."""
+    gen = torch.Generator().manual_seed(11)
+    frames = torch.randn(T, 129, generator=gen, dtype=torch.float64)
+    frames[2, 9:15] = torch.tensor([0.0, 2.0, 0.0, 0.0, 0.0, 0.5], dtype=torch.float64)  # R02 = 1
+    frames[3, 15:21] = torch.tensor([1.0, 2.0, 3.0, 2.0, 4.0, 6.0], dtype=torch.float64)  # parallel
+    heading = (0.4, -1.1, math.cos(2.5), math.sin(2.5)) if turned else None
+    leaf = frames.clone().requires_grad_(True)
+    world = leaf
+    if heading is not None:
+        frame = HeadingFrame(*(torch.tensor([v], dtype=torch.float64) for v in heading))
+        world = from_heading_frame(leaf[None], frame)[0]
+    reference = pose6d_to_state(world)
+    conversion = StatesLinearization(frames.numpy(), heading)
+    np.testing.assert_allclose(conversion.states, reference.detach().numpy(), rtol=0, atol=1e-12)
+    cotangent = torch.randn(4, T, 66, generator=gen, dtype=torch.float64)
+    (expected,) = torch.autograd.grad(reference, leaf, cotangent, is_grads_batched=True)
+    got = conversion.pullback(cotangent.numpy())
+    # autograd's derivative is not finite at the two degenerate joints (asin'(1), 0/0): compare
+    # everything else, and require finite values there from the hand-written pullback
+    compare = np.ones(got.shape, dtype=bool)
+    compare[:, 2, 9:15] = compare[:, 3, 15:21] = False
+    assert np.isfinite(expected.numpy()[compare]).all()
+    np.testing.assert_allclose(got[compare], expected.numpy()[compare], rtol=1e-9, atol=1e-9)
+    assert np.isfinite(got).all()
+    with pytest.raises(ValueError, match=r"cotangent must have shape \[k, 6, 66\]"):
+        conversion.pullback(np.zeros((1, T, 65)))

@@ -24,7 +24,9 @@ warm-start from the moved plan::
 Building blocks: :class:`Problem` (decision variables, shooting, objective
 ``alpha^H ||u^H||²_A + alpha^R ||u^R||²_A``, bounds), the constraints of
 :mod:`hrc_envs.plan.constraints` (``g <= 0`` everywhere), :class:`ConstraintEvaluator` (one rollout
-and batched autograd Jacobians per iteration), :func:`solve` (ipopt, L-BFGS), the baselines of
+and one batched Jacobian per iteration: autograd through the constraints and f^R, the predictor's
+hand-written pullback through the human, :meth:`HumanModel.linearized`), :func:`solve` (ipopt,
+L-BFGS), the baselines of
 :data:`METHODS`, the success criteria of Tables 5.1/5.2 and the experiment runners of
 :mod:`hrc_envs.plan.experiments`.
 """

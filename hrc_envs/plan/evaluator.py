@@ -3,7 +3,8 @@
 For a decision vector ``x`` the evaluator
 
 1. shoots both agents once: the human with :meth:`HumanModel.linearized` (a recurrent
-   predictor's decoder in NumPy, kept for its hand-written vector-Jacobian product, see
+   predictor's decoder and state conversion in NumPy, kept for their hand-written
+   vector-Jacobian products, see
    :mod:`hrc_envs.predict.adjoint`; other predictors under autograd), the robot through f^R under
    autograd, and evaluates every nonlinear constraint on *detached copies* of the two
    trajectories;

@@ -35,10 +35,13 @@ from torch import Tensor
 
 from hrc_envs.errors import InvalidInputError
 from hrc_envs.kinematics.human import STATE_DIM
-from hrc_envs.predict.adjoint import decode_linearized, supports_linearized
+from hrc_envs.predict.adjoint import (
+    StatesLinearization,
+    decode_linearized,
+    supports_linearized,
+)
 from hrc_envs.predict.base import GOAL_DIM, MotionPredictor
 from hrc_envs.predict.recurrent import RecurrentState
-from hrc_envs.predict.representation import from_heading_frame, pose6d_to_state
 
 __all__ = ["HumanModel", "planning_predictor"]
 
@@ -309,11 +312,10 @@ class HumanModel:
         The pullback maps cotangents ``[k, T, 66]`` of the states to ``[k, T, C]`` of ``x``:
         row ``i`` is ``cotangent[i] · d states / d x``, what a Jacobian needs for the ``k``
         constraint rows that read the human. A recurrent predictor (evaluation mode, no goal
-        input) runs its decoder in NumPy and back-propagates through it by hand
-        (:mod:`hrc_envs.predict.adjoint`), from an encoder state computed once per model; only
-        the conversion to MoGaze states, one vectorised expression over the horizon, goes
-        through autograd. Other predictors go through autograd entirely (:meth:`rollout`). Both
-        give the same values and products to float64 rounding."""
+        input) runs its decoder and the conversion to MoGaze states in NumPy and
+        back-propagates through both by hand (:mod:`hrc_envs.predict.adjoint`), from an encoder
+        state computed once per model. Other predictors go through autograd (:meth:`rollout`).
+        Both give the same values and products to float64 rounding."""
         x_np = np.asarray(x, dtype=np.float64)
         if x_np.shape != (self.horizon, self.controls_dim):
             raise InvalidInputError(
@@ -339,18 +341,16 @@ class HumanModel:
         with torch.no_grad():
             u = self._predictor_controls(xt).numpy()
         lin = decode_linearized(self.model, state, u, self.horizon)  # type: ignore[arg-type]
-        frames = torch.from_numpy(lin.frames).requires_grad_(True)
-        world = (
-            frames if state.heading is None else from_heading_frame(frames[None], state.heading)[0]
-        )
-        states = pose6d_to_state(world)
+        heading = None if state.heading is None else tuple(float(t[0]) for t in state.heading)
+        conversion = StatesLinearization(lin.frames, heading)  # type: ignore[arg-type]
         scale, basis = self.control_scale, self._basis
 
         def decoder_pullback(cotangent: Tensor) -> Tensor:
-            (d_frames,) = torch.autograd.grad(states, frames, cotangent, is_grads_batched=True)
-            d_u = torch.from_numpy(lin.pullback(d_frames.numpy()))
+            d_frames = conversion.pullback(cotangent.detach().numpy())
+            d_u = torch.from_numpy(lin.pullback(d_frames))
             return scale * (d_u if basis is None else d_u @ basis.T)
 
+        states = torch.from_numpy(conversion.states)
         return states, decoder_pullback
 
     def sample(

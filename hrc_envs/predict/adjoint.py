@@ -4,13 +4,16 @@ The planner needs, at every ipopt iteration, the predicted human trajectory for 
 sequence and the products of a few cotangents (one per constraint row that reads the human) with
 its Jacobian. Under autograd a 40-step decoder rollout is about 1,500 small torch operations; at
 these sizes (hidden 128, one history) the dispatch and the graph bookkeeping cost several times
-the arithmetic: a forward pass with graph takes about 4x one without, and the batched backward
-as long again. :func:`decode_linearized` runs the same decoder steps as
+the arithmetic: for the shipped PVRED a forward pass with graph took 15.6 ms against 3.8 ms
+without, and the batched backward of five cotangents 25 ms more; this module's forward and
+pullback take 3 ms and 10 ms (one quiet core). :func:`decode_linearized` runs the same decoder steps as
 :meth:`RecurrentPredictor._advance` (evaluation mode: no dropout; no goal input) in NumPy, keeps
 the values the backward needs (the GRU gates of every step and layer), and
 :meth:`DecoderLinearization.pullback` back-propagates any number of cotangents at once through
 the recurrence: per step and layer two products of ``[k, rows] x [rows, H]`` and a dozen
-element-wise operations.
+element-wise operations. :class:`StatesLinearization` does the same for the conversion of the
+predicted poses to MoGaze states (heading turn, Gram-Schmidt, Euler angles), whose autograd
+graph over the horizon cost several times its arithmetic as well.
 
 Notation (one step, see :mod:`hrc_envs.predict.controls`)::
 
@@ -36,7 +39,12 @@ from hrc_envs.predict.representation import POSE6D_DIM
 if TYPE_CHECKING:
     from hrc_envs.predict.recurrent import RecurrentPredictor, RecurrentState
 
-__all__ = ["DecoderLinearization", "decode_linearized", "supports_linearized"]
+__all__ = [
+    "DecoderLinearization",
+    "StatesLinearization",
+    "decode_linearized",
+    "supports_linearized",
+]
 
 _P = POSE6D_DIM
 
@@ -251,3 +259,114 @@ def decode_linearized(
         v = d
         frames[k] = x
     return DecoderLinearization(model, frames, tape, w, size)
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``a x b`` over the last axis (broadcasting; ``np.cross`` costs several times more here)."""
+    ax, ay, az = a[..., 0], a[..., 1], a[..., 2]
+    bx, by, bz = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack((ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx), axis=-1)
+
+
+class StatesLinearization:
+    """Internal poses in a model frame -> MoGaze states, with the pullback (NumPy).
+
+    The same maths as ``pose6d_to_state(from_heading_frame(frames, heading))``: the heading
+    turn of the base, Gram-Schmidt of every joint's two 6-D columns, intrinsic XYZ Euler angles
+    ``a = atan2(-R12, R22)``, ``b = asin(R02)``, ``c = atan2(-R01, R00)`` (norms clamped at
+    ``1e-12``, ``R02`` at ``[-1, 1]``, as there). The derivative terms are computed once here; a
+    pullback is a few whole-array products over all cotangents at once.
+
+    Attributes:
+        states: ``[T, 66]`` MoGaze states (m, rad).
+    """
+
+    def __init__(
+        self, frames: np.ndarray, heading: tuple[float, float, float, float] | None
+    ) -> None:
+        from hrc_envs.predict.representation import _EPS
+
+        steps = frames.shape[0]
+        self._heading = heading
+        world = frames.copy()
+        if heading is not None:
+            ox, oy, cos, sin = heading
+            for i, j in ((0, 1), (3, 4), (6, 7)):
+                x, y = frames[:, i], frames[:, j]
+                world[:, i] = cos * x - sin * y
+                world[:, j] = sin * x + cos * y
+            world[:, 0] += ox
+            world[:, 1] += oy
+        d6 = world[:, 3:].reshape(steps, -1, 6)
+        a1, a2 = d6[..., :3], d6[..., 3:]
+        n1_raw = np.sqrt((a1 * a1).sum(-1, keepdims=True))
+        n1 = np.maximum(n1_raw, _EPS)
+        b1 = a1 / n1
+        dot = (b1 * a2).sum(-1, keepdims=True)
+        u = a2 - dot * b1
+        n2_raw = np.sqrt((u * u).sum(-1, keepdims=True))
+        n2 = np.maximum(n2_raw, _EPS)
+        b2 = u / n2
+        r = _cross(b1, b2)  # third column (R02, R12, R22)
+        r02 = np.clip(r[..., 0], -1.0, 1.0)
+        angles = np.stack(
+            (
+                np.arctan2(-r[..., 1], r[..., 2]),
+                np.arcsin(r02),
+                np.arctan2(-b2[..., 0], b1[..., 0]),
+            ),
+            axis=-1,
+        )
+        self.states = np.concatenate((world[:, :3], angles.reshape(steps, -1)), axis=1)
+        # derivative terms (zero where the forward clamps)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            inside = np.abs(r[..., 0]) < 1.0
+            self._d_b = np.where(inside, 1.0 / np.sqrt(np.where(inside, 1.0 - r02 * r02, 1.0)), 0.0)
+            q_a = r[..., 1] ** 2 + r[..., 2] ** 2
+            q_c = b1[..., 0] ** 2 + b2[..., 0] ** 2
+            q_a = np.where(q_a > 0, q_a, np.inf)
+            q_c = np.where(q_c > 0, q_c, np.inf)
+        self._da_dr12, self._da_dr22 = -r[..., 2] / q_a, r[..., 1] / q_a
+        self._dc_db1x, self._dc_db2x = b2[..., 0] / q_c, -b1[..., 0] / q_c
+        self._b1, self._b2, self._a2, self._dot = b1, b2, a2, dot
+        self._inv_n1 = np.where(n1_raw > _EPS, 1.0 / n1, 1.0 / _EPS)
+        self._inv_n2 = np.where(n2_raw > _EPS, 1.0 / n2, 1.0 / _EPS)
+        self._n1_free = n1_raw > _EPS  # the norm's own derivative only where not clamped
+        self._n2_free = n2_raw > _EPS
+
+    def pullback(self, cotangent: np.ndarray) -> np.ndarray:
+        """``[k, T, 66]`` cotangents of :attr:`states` -> ``[k, T, 129]`` of the frames."""
+        cot = np.asarray(cotangent, dtype=self.states.dtype)
+        if cot.ndim != 3 or cot.shape[1:] != self.states.shape:
+            raise ValueError(
+                f"cotangent must have shape [k, {self.states.shape[0]}, {self.states.shape[1]}], "
+                f"got {tuple(cot.shape)}"
+            )
+        k, steps = cot.shape[:2]
+        lam = cot[:, :, 3:].reshape(k, steps, -1, 3)
+        lam_a, lam_b, lam_c = lam[..., 0], lam[..., 1], lam[..., 2]
+        b1, b2 = self._b1, self._b2
+        lam_r = np.stack((lam_b * self._d_b, lam_a * self._da_dr12, lam_a * self._da_dr22), axis=-1)
+        lam_b1 = _cross(b2, lam_r)
+        lam_b2 = _cross(lam_r, b1)
+        lam_b1[..., 0] += lam_c * self._dc_db1x
+        lam_b2[..., 0] += lam_c * self._dc_db2x
+        # b2 = u / |u|
+        proj = (b2 * lam_b2).sum(-1, keepdims=True)
+        lam_u = (lam_b2 - np.where(self._n2_free, b2 * proj, 0.0)) * self._inv_n2
+        # u = a2 - (b1 . a2) b1
+        b1_lu = (b1 * lam_u).sum(-1, keepdims=True)
+        lam_a2 = lam_u - b1 * b1_lu
+        lam_b1 -= self._dot * lam_u + self._a2 * b1_lu
+        # b1 = a1 / |a1|
+        proj = (b1 * lam_b1).sum(-1, keepdims=True)
+        lam_a1 = (lam_b1 - np.where(self._n1_free, b1 * proj, 0.0)) * self._inv_n1
+        d6 = np.concatenate((lam_a1, lam_a2), axis=-1).reshape(k, steps, -1)
+        out = np.concatenate((cot[:, :, :3], d6), axis=-1)
+        if self._heading is not None:  # the transpose of the turn
+            _ox, _oy, cos, sin = self._heading
+            for i, j in ((0, 1), (3, 4), (6, 7)):
+                x, y = out[:, :, i].copy(), out[:, :, j]
+                out[:, :, i] = cos * x + sin * y
+                out[:, :, j] = cos * y - sin * x
+        return out
