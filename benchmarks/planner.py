@@ -356,7 +356,7 @@ def main() -> None:
         "ms_per_iteration": per_it, "met": ok_cold, "problems": len(episodes),
     }  # fmt: skip
     print(
-        f"  cold: median {statistics.median(cold_it):.0f} iterations (target <= 100), median "
+        f"  cold: median {statistics.median(cold_it):g} iterations (target <= 100), median "
         f"{statistics.median(cold_ms):.0f} ms, {per_it:.1f} ms per iteration (thesis about "
         f"{THESIS_MS_PER_ITERATION:.0f}), constraints met {ok_cold}/{len(episodes)}"
     )
@@ -368,7 +368,7 @@ def main() -> None:
         }  # fmt: skip
         print(
             f"  warm after one 50 ms step, {how} human model, human as {human_as}: median "
-            f"{med:.0f} iterations "
+            f"{med:g} iterations "
             f"(target <= 15), median {statistics.median(acc['ms']):.0f} ms, constraints met "
             f"{int(sum(acc['met']))}/{len(episodes)}"
         )
