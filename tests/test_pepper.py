@@ -527,3 +527,24 @@ def test_rollout_gradients_match_finite_differences():
     assert torch.autograd.gradcheck(
         lambda s, u: rollout_dynamics(s, u, dt=0.05), (state0, controls)
     )
+
+
+@pytest.mark.parametrize("frames", [None, ("r_palm",), ("torso", "Head", "r_wrist"), ("base",)])
+def test_forward_folds_the_home_joints_exactly(kin, frames):  # type: ignore[no-untyped-def]
+    """``forward`` folds the bodies whose joints stay at home into constants; it must equal the
+    general ``forward_joints`` of the full joint vector, values and gradients."""
+    gen = torch.Generator().manual_seed(5)
+    base = torch.randn(7, 3, generator=gen, dtype=torch.float64).requires_grad_(True)
+    arm = torch.randn(7, 5, generator=gen, dtype=torch.float64).requires_grad_(True)
+    folded = kin.forward(base, arm, frames)
+    general = kin.forward_joints(kin.full_joints(base, arm), frames)
+    assert folded.names == general.names
+    torch.testing.assert_close(folded.positions, general.positions, rtol=0, atol=1e-12)
+    torch.testing.assert_close(folded.rotations, general.rotations, rtol=0, atol=1e-12)
+    weights = torch.randn(folded.positions.shape, generator=gen, dtype=torch.float64)
+    g_folded = torch.autograd.grad((folded.positions * weights).sum(), [base, arm])
+    g_general = torch.autograd.grad((general.positions * weights).sum(), [base, arm])
+    for a, b in zip(g_folded, g_general, strict=True):
+        torch.testing.assert_close(a, b, rtol=0, atol=1e-12)
+    with pytest.raises(UnknownNameError, match="unknown Pepper frame"):
+        kin.forward(base, arm, ("nope",))

@@ -267,6 +267,7 @@ class PepperKinematics:
         """Every frame :meth:`forward` can return: the robot's bodies, then its sites."""
         self._plans: dict[tuple[str, ...], list[int]] = {}
         self._cache: dict[tuple[torch.dtype, torch.device], tuple] = {}
+        self._folded: dict[tuple[tuple[str, ...], torch.dtype, torch.device, bool], tuple] = {}
 
         # Limits, from the joint ranges and the velocity actuators' control ranges.
         arm_cols = [self.joint_names.index(n) for n in ARM_JOINTS]
@@ -393,36 +394,60 @@ class PepperKinematics:
         if isinstance(frames, str):
             raise InvalidInputError("frames must be a sequence of frame names, not a single string")
         names = self.frame_names if frames is None else tuple(frames)
-        plan = self._plan(names)
-        steps, frame_consts = self._constants(joints)
-        batch = joints.shape[:-1]
-        q = joints - torch.as_tensor(self._qpos0, dtype=joints.dtype, device=joints.device)
-        pos: dict[int, Tensor] = {}
-        rot: dict[int, Tensor] = {}
-        for b in plan:
-            parent, body_pos, body_rot, body_joints = steps[b]
-            if parent < 0:
-                p = body_pos.expand(*batch, 3)
-                r = body_rot.expand(*batch, 3, 3)
-            else:
-                p = pos[parent] + rot[parent] @ body_pos
-                r = rot[parent] @ body_rot
-            for col, jtype, axis, anchor, perp, projector, skew in body_joints:
-                if jtype == _SLIDE:
-                    p = p + (r @ axis) * q[..., col, None]
-                else:  # hinge: Rodrigues, about the axis through the anchor
-                    world_anchor = p + r @ anchor
-                    angle = q[..., col, None, None]
-                    r = r @ (torch.cos(angle) * perp + projector + torch.sin(angle) * skew)
-                    p = world_anchor - r @ anchor
-            pos[b], rot[b] = p, r
-        out_p, out_r = [], []
-        for name in names:
-            b = self._frames[name][0]
-            site_pos, site_rot = frame_consts[name]
-            out_p.append(pos[b] + rot[b] @ site_pos)
-            out_r.append(rot[b] @ site_rot)
-        return PepperFrames(names, torch.stack(out_p, dim=-2), torch.stack(out_r, dim=-3))
+        return self._run(names, joints, fold=False)
+
+    def _folded_plan(
+        self, names: tuple[str, ...], like: Tensor, fold: bool
+    ) -> tuple[list[tuple], list[tuple]]:
+        """The chain for ``names``; with ``fold``, every body whose joints all stay at home (none
+        of the base's or the right arm's) is folded into a constant transform relative to its
+        nearest moving ancestor, so FK evaluates 6 bodies instead of 10 for ``r_palm`` (cached
+        per dtype and device).
+
+        Returns ``(steps, frames)``: per moving body ``(slot, anchor, pos, rot, joints)`` with
+        ``anchor`` the moving ancestor's slot (-1: the world) and ``pos``/``rot`` the body's
+        frame in the anchor's frame before its own joints; per frame ``(anchor, pos, rot)``."""
+        key = (names, like.dtype, like.device, fold)
+        if key not in self._folded:
+            steps, frame_consts = self._constants(like)
+            moving_cols = (
+                set(self._base_cols) | set(self._arm_cols)
+                if fold
+                else set(range(len(self.joint_names)))
+            )
+            home = torch.as_tensor(self._home - self._qpos0, dtype=like.dtype, device=like.device)
+            fixed: dict[int, tuple[int, Tensor, Tensor]] = {}  # slot -> (anchor, pos, rot)
+            moving = []
+            for b in self._plan(names):
+                parent, body_pos, body_rot, body_joints = steps[b]
+                if parent in fixed:
+                    anchor, p_rel, r_rel = fixed[parent]
+                    pos, rot = p_rel + r_rel @ body_pos, r_rel @ body_rot
+                else:
+                    anchor, pos, rot = parent, body_pos, body_rot
+                if any(j[0] in moving_cols for j in body_joints):
+                    moving.append((b, anchor, pos, rot, body_joints))
+                    continue
+                for col, jtype, axis, anchor_pt, perp, projector, skew in body_joints:
+                    angle = home[col]
+                    if jtype == _SLIDE:
+                        pos = pos + (rot @ axis) * angle
+                    else:
+                        world_anchor = pos + rot @ anchor_pt
+                        rot = rot @ (torch.cos(angle) * perp + projector + torch.sin(angle) * skew)
+                        pos = world_anchor - rot @ anchor_pt
+                fixed[b] = (anchor, pos, rot)
+            frames = []
+            for name in names:
+                b = self._frames[name][0]
+                site_pos, site_rot = frame_consts[name]
+                if b in fixed:
+                    anchor, p_rel, r_rel = fixed[b]
+                    frames.append((anchor, p_rel + r_rel @ site_pos, r_rel @ site_rot))
+                else:
+                    frames.append((b, site_pos, site_rot))
+            self._folded[key] = (moving, frames)
+        return self._folded[key]
 
     def full_joints(self, base: Tensor, arm: Tensor) -> Tensor:
         """Full joint vector ``[..., J]``: ``base [..., 3]``, ``arm [..., 5]``, the rest at home."""
@@ -457,7 +482,44 @@ class PepperKinematics:
         Returns:
             :class:`PepperFrames`: ``positions [..., F, 3]`` (m), ``rotations [..., F, 3, 3]``.
         """
-        return self.forward_joints(self.full_joints(base, arm), frames)
+        if isinstance(frames, str):
+            raise InvalidInputError("frames must be a sequence of frame names, not a single string")
+        names = self.frame_names if frames is None else tuple(frames)
+        return self._run(names, self.full_joints(base, arm), fold=True)
+
+    def _run(self, names: tuple[str, ...], joints: Tensor, *, fold: bool) -> PepperFrames:
+        """FK of ``joints [..., J]`` for ``names``; ``fold``: the joints other than the base's
+        and the right arm's are at home (their bodies are constants, :meth:`_folded_plan`)."""
+        steps, frame_consts = self._folded_plan(names, joints, fold)
+        batch = joints.shape[:-1]
+        q = joints - torch.as_tensor(self._qpos0, dtype=joints.dtype, device=joints.device)
+        pos: dict[int, Tensor] = {}
+        rot: dict[int, Tensor] = {}
+        for b, anchor, body_pos, body_rot, body_joints in steps:
+            if anchor < 0:
+                p = body_pos.expand(*batch, 3)
+                r = body_rot.expand(*batch, 3, 3)
+            else:
+                p = pos[anchor] + rot[anchor] @ body_pos
+                r = rot[anchor] @ body_rot
+            for col, jtype, axis, anchor_pt, perp, projector, skew in body_joints:
+                if jtype == _SLIDE:
+                    p = p + (r @ axis) * q[..., col, None]
+                else:  # hinge: Rodrigues, about the axis through the anchor
+                    world_anchor = p + r @ anchor_pt
+                    angle = q[..., col, None, None]
+                    r = r @ (torch.cos(angle) * perp + projector + torch.sin(angle) * skew)
+                    p = world_anchor - r @ anchor_pt
+            pos[b], rot[b] = p, r
+        out_p, out_r = [], []
+        for anchor, site_pos, site_rot in frame_consts:
+            if anchor < 0:
+                out_p.append(site_pos.expand(*batch, 3))
+                out_r.append(site_rot.expand(*batch, 3, 3))
+            else:
+                out_p.append(pos[anchor] + rot[anchor] @ site_pos)
+                out_r.append(rot[anchor] @ site_rot)
+        return PepperFrames(names, torch.stack(out_p, dim=-2), torch.stack(out_r, dim=-3))
 
     def right_palm(self, base: Tensor, arm: Tensor) -> Tensor:
         """World position ``[..., 3]`` (m) of the ``r_palm`` site, the centre of the closed hand."""
