@@ -2,7 +2,7 @@
 
     python baselines/plan/cold_warm_settings_val.py --variants default,mem30,loqo --out baselines/results/plan_solver_val/cold_warm_A.json
 
-For each of the first ``--episodes`` handovers of the *validation* list (test episodes are never
+For each of ``--episodes`` handovers of the *validation* list from ``--first`` on (test episodes are never
 used to choose settings) and each variant: a cold solve (both agents free, 'ours' weights, shipped
 PVRED), one 50 ms step (Pepper as planned; the human as planned or as recorded), and the warm
 re-solve over the shrinking horizon from the moved plan with the human model continued
@@ -92,6 +92,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     valid = [*SOLVER_VARIANTS, *AGGREGATION_VARIANTS]
     parser.add_argument("--variants", default="default", help=f"comma list of {', '.join(valid)}")
+    parser.add_argument("--first", type=int, default=0, help="first validation episode")
     parser.add_argument("--episodes", type=int, default=14)
     parser.add_argument("--max-iter", type=int, default=200)
     parser.add_argument("--out", type=Path, default=None)
@@ -102,7 +103,7 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"unknown variants {unknown}; valid: {', '.join(valid)}")
     torch.set_num_threads(1)
     predictor = planning_predictor(load_pretrained("pvred"))
-    episodes = load_episodes("handover", args.episodes, split="val")
+    episodes = load_episodes("handover", args.first + args.episodes, split="val")[args.first :]
     results: dict[str, Any] = {}
     for name in names:
         results[name] = run_variant(name, episodes, predictor, args.max_iter)
