@@ -1,19 +1,21 @@
-"""A recurrent predictor's decoder rollout with a hand-written vector-Jacobian product (NumPy).
+"""The planner's human rollout with hand-written vector-Jacobian products (NumPy): a recurrent
+predictor's decoder steps and the conversion of its poses to MoGaze states.
 
 The planner needs, at every ipopt iteration, the predicted human trajectory for one control
 sequence and the products of a few cotangents (one per constraint row that reads the human) with
 its Jacobian. Under autograd a 40-step decoder rollout is about 1,500 small torch operations; at
 these sizes (hidden 128, one history) the dispatch and the graph bookkeeping cost several times
 the arithmetic: for the shipped PVRED a forward pass with graph took 15.6 ms against 3.8 ms
-without, and the batched backward of five cotangents 25 ms more; this module's forward and
-pullback take 3 ms and 10 ms (one quiet core). :func:`decode_linearized` runs the same decoder steps as
-:meth:`RecurrentPredictor._advance` (evaluation mode: no dropout; no goal input) in NumPy, keeps
-the values the backward needs (the GRU gates of every step and layer), and
-:meth:`DecoderLinearization.pullback` back-propagates any number of cotangents at once through
-the recurrence: per step and layer two products of ``[k, rows] x [rows, H]`` and a dozen
-element-wise operations. :class:`StatesLinearization` does the same for the conversion of the
-predicted poses to MoGaze states (heading turn, Gram-Schmidt, Euler angles), whose autograd
-graph over the horizon cost several times its arithmetic as well.
+without, and the batched backward of five cotangents 25 ms more, where this module's forward
+and pullback take 3 ms and 10 ms (one quiet core).
+
+:func:`decode_linearized` runs the same decoder steps as :meth:`RecurrentPredictor._advance`
+(evaluation mode: no dropout; no goal input) in NumPy and keeps the values the backward needs
+(the GRU gates of every step and layer); :meth:`DecoderLinearization.pullback` back-propagates
+any number of cotangents at once through the recurrence: per step and layer two products of
+``[k, rows] x [rows, H]`` and a dozen element-wise operations. :class:`StatesLinearization` does
+the same for the conversion of the predicted poses to MoGaze states (heading turn, Gram-Schmidt,
+Euler angles), whose autograd graph over the horizon also cost several times its arithmetic.
 
 Notation (one step, see :mod:`hrc_envs.predict.controls`)::
 
