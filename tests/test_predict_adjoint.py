@@ -78,6 +78,42 @@ def test_frames_and_pullback_equal_autograd(
     np.testing.assert_allclose(got, expected.numpy(), rtol=1e-10, atol=1e-12)
 
 
+@pytest.mark.parametrize("arch", ["basic", "residual", "pvred"])
+@pytest.mark.parametrize("placement", ["fd_input", "pose", "hidden_fd"])
+@pytest.mark.parametrize("per_step", [False, True])
+def test_goal_conditioned_frames_and_pullback_equal_autograd(
+    history, arch, placement, per_step
+) -> None:  # type: ignore[no-untyped-def]
+    if placement == "fd_input" and arch != "pvred":
+        placement = "pose_fd"  # fd_input needs the velocity input
+    torch.manual_seed(2)
+    base = build_predictor(arch, hidden=12, goal=True).double().eval()
+    with torch.no_grad():
+        for p in base.parameters():
+            p.mul_(3.0)
+    model = base.with_controls(placement, 3)
+    for p in model.parameters():
+        p.requires_grad_(False)
+    gen = torch.Generator().manual_seed(4)
+    state = model.encode(history)
+    shape = (1, T, 6) if per_step else (1, 6)
+    goal = torch.randn(shape, generator=gen, dtype=torch.float64)
+    u = (0.2 * torch.randn(T, 3, generator=gen, dtype=torch.float64)).requires_grad_(True)
+    reference = model._decode(state, T, u[None], goal, from_state=True)[0]
+    lin = decode_linearized(model, state, u.detach().numpy(), T, goal)
+    frames = torch.from_numpy(lin.frames).requires_grad_(True)
+    world = frames if state.heading is None else from_heading_frame(frames[None], state.heading)[0]
+    torch.testing.assert_close(world, reference, rtol=0, atol=1e-12)
+    cotangent = torch.randn(3, T, 129, generator=gen, dtype=torch.float64)
+    (expected,) = torch.autograd.grad(reference, u, cotangent, is_grads_batched=True)
+    (d_frames,) = torch.autograd.grad(world, frames, cotangent, is_grads_batched=True)
+    np.testing.assert_allclose(
+        lin.pullback(d_frames.numpy()), expected.numpy(), rtol=1e-10, atol=1e-12
+    )
+    with pytest.raises(Exception, match="goal-conditioned"):
+        decode_linearized(model, state, None, T)
+
+
 def test_pullback_rejects_a_wrong_cotangent_shape(history) -> None:  # type: ignore[no-untyped-def]
     model = _model("pvred", 1, "fd_input", 3)
     lin = decode_linearized(model, model.encode(history), None, T)
@@ -85,13 +121,13 @@ def test_pullback_rejects_a_wrong_cotangent_shape(history) -> None:  # type: ign
         lin.pullback(np.zeros((2, T + 1, 129)))
 
 
-def test_training_mode_and_goal_inputs_are_not_linearized(history) -> None:  # type: ignore[no-untyped-def]
+def test_training_mode_is_not_linearized(history) -> None:  # type: ignore[no-untyped-def]
     model = build_predictor("pvred", hidden=8).double()
     assert not supports_linearized(model)  # training mode (dropout)
     assert supports_linearized(model.eval())
-    assert not supports_linearized(build_predictor("pvred", hidden=8, goal=True).eval())
+    assert supports_linearized(build_predictor("pvred", hidden=8, goal=True).eval())
     state = model.encode(history)
-    with pytest.raises(ValueError, match="eval mode without a goal input"):
+    with pytest.raises(ValueError, match=r"eval mode \(model.eval\(\)\)"):
         decode_linearized(model.train(), state, None, T)
 
 
@@ -101,8 +137,9 @@ def test_training_mode_and_goal_inputs_are_not_linearized(history) -> None:  # t
      ("residual", False, "planar"), ("zerovel", False, "planar")],
 )  # fmt: skip
 def test_human_model_linearized_equals_its_autograd_rollout(history, arch, goal, basis) -> None:  # type: ignore[no-untyped-def]
-    """The decoder path (PVRED, residual) and the autograd fallbacks (goal input, zerovel) give
-    the states and cotangent products of :meth:`HumanModel.rollout` under autograd."""
+    """The hand-written path (PVRED, residual, goal-conditioned PVRED) and the autograd fallback
+    (zerovel) give the states and cotangent products of :meth:`HumanModel.rollout` under
+    autograd."""
     torch.manual_seed(3)
     predictor = build_predictor(arch, hidden=10) if arch != "zerovel" else build_predictor(arch)
     if goal:

@@ -311,10 +311,10 @@ class HumanModel:
 
         The pullback maps cotangents ``[k, T, 66]`` of the states to ``[k, T, C]`` of ``x``:
         row ``i`` is ``cotangent[i] · d states / d x``, what a Jacobian needs for the ``k``
-        constraint rows that read the human. A recurrent predictor (evaluation mode, no goal
-        input) runs its decoder and the conversion to MoGaze states in NumPy and
+        constraint rows that read the human. A recurrent predictor (evaluation mode, with or
+        without a goal input) runs its decoder and the conversion to MoGaze states in NumPy and
         back-propagates through both by hand (:mod:`hrc_envs.predict.adjoint`), from an encoder
-        state computed once per model. Other predictors go through autograd (:meth:`rollout`).
+        state computed once per model. ``zerovel`` goes through autograd (:meth:`rollout`).
         Both give the same values and products to float64 rounding."""
         x_np = np.asarray(x, dtype=np.float64)
         if x_np.shape != (self.horizon, self.controls_dim):
@@ -340,7 +340,7 @@ class HumanModel:
             state = self._encoded
         with torch.no_grad():
             u = self._predictor_controls(xt).numpy()
-        lin = decode_linearized(self.model, state, u, self.horizon)  # type: ignore[arg-type]
+        lin = decode_linearized(self.model, state, u, self.horizon, self._goal(1))  # type: ignore[arg-type]
         heading = None if state.heading is None else tuple(float(t[0]) for t in state.heading)
         conversion = StatesLinearization(lin.frames, heading)  # type: ignore[arg-type]
         scale, basis = self.control_scale, self._basis

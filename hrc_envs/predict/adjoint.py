@@ -10,8 +10,8 @@ without, and the batched backward of five cotangents 25 ms more, where this modu
 and pullback take 3 ms and 10 ms (one quiet core).
 
 :func:`decode_linearized` runs the same decoder steps as :meth:`RecurrentPredictor._advance`
-(evaluation mode: no dropout; no goal input) in NumPy and keeps the values the backward needs
-(the GRU gates of every step and layer); :meth:`DecoderLinearization.pullback` back-propagates
+(evaluation mode: no dropout; with the relative goal features of a goal-conditioned model) in
+NumPy and keeps the values the backward needs (the GRU gates of every step and layer); :meth:`DecoderLinearization.pullback` back-propagates
 any number of cotangents at once through the recurrence: per step and layer two products of
 ``[k, rows] x [rows, H]`` and a dozen element-wise operations. :class:`StatesLinearization` does
 the same for the conversion of the predicted poses to MoGaze states (heading turn, Gram-Schmidt,
@@ -52,11 +52,11 @@ _P = POSE6D_DIM
 
 
 def supports_linearized(model: Any) -> bool:
-    """Whether :func:`decode_linearized` handles ``model``: a recurrent predictor in evaluation
-    mode without a goal input (the goal features' derivative is left to autograd)."""
+    """Whether :func:`decode_linearized` handles ``model``: a recurrent predictor (with or
+    without a goal input) in evaluation mode."""
     from hrc_envs.predict.recurrent import RecurrentPredictor
 
-    return isinstance(model, RecurrentPredictor) and not model.training and not model.config.goal
+    return isinstance(model, RecurrentPredictor) and not model.training
 
 
 class DecoderLinearization:
@@ -74,10 +74,12 @@ class DecoderLinearization:
         tape: list[list[tuple[np.ndarray, ...]]],
         weights: dict[str, Any],
         controls_dim: int,
+        goal_tape: list[tuple[np.ndarray, ...] | None],
     ) -> None:
         self.frames = frames
         self._model = model
         self._tape = tape
+        self._goal_tape = goal_tape
         self._w = weights
         self._controls = controls_dim
 
@@ -141,6 +143,9 @@ class DecoderLinearization:
                 add(pl.hidden, k, lam_hu)
             lam_feat = lam_gi @ w_ih0
             lam_a = lam_next.copy() if model.residual else np.zeros_like(lam_next)
+            goal_terms = self._goal_tape[k]
+            if goal_terms is not None:
+                _goal_features_pullback(goal_terms, lam_feat[:, -6:], lam_a)
             if model.velocity_input:
                 lam_a[:, 2:] += lam_feat[:, : _P - 2]
                 lam_b = lam_feat[:, _P - 2 : 2 * _P - 2]
@@ -154,6 +159,34 @@ class DecoderLinearization:
         lam_u += lam_du
         lam_u[:, :-1] -= lam_du[:, 1:]
         return lam_u[:, :, : self._controls]
+
+
+def _goal_features(pose: np.ndarray, goal: np.ndarray) -> tuple[np.ndarray, tuple[np.ndarray, ...]]:
+    """:func:`hrc_envs.predict.goal.relative_goal_features` of one pose ``[129]`` and goal
+    ``[6]`` (same frame), and the terms its pullback needs."""
+    ax, ay = pose[3], pose[4]
+    rho = np.sqrt(ax * ax + ay * ay + 1e-12)
+    cos, sin = ax / rho, ay / rho
+    d = goal.reshape(2, 3) - pose[:3]  # palm and base targets minus the base position
+    features = np.stack((cos * d[:, 0] + sin * d[:, 1], cos * d[:, 1] - sin * d[:, 0], d[:, 2]), 1)
+    return features.reshape(-1), (np.array([ax, ay, rho, cos, sin]), d)
+
+
+def _goal_features_pullback(
+    terms: tuple[np.ndarray, ...], cotangent: np.ndarray, lam_pose: np.ndarray
+) -> None:
+    """Add the pullback of :func:`_goal_features` (cotangents ``[k, 6]``) to ``lam_pose [k, 129]``."""
+    (ax, ay, rho, cos, sin), d = terms
+    lam = cotangent.reshape(-1, 2, 3)
+    l0, l1, l2 = lam[..., 0], lam[..., 1], lam[..., 2]  # [k, 2]
+    lam_pose[:, 0] += (-cos * l0 + sin * l1).sum(1)
+    lam_pose[:, 1] += (-sin * l0 - cos * l1).sum(1)
+    lam_pose[:, 2] -= l2.sum(1)
+    lam_cos = (l0 * d[:, 0] + l1 * d[:, 1]).sum(1)
+    lam_sin = (l0 * d[:, 1] - l1 * d[:, 0]).sum(1)
+    rho3 = rho**3
+    lam_pose[:, 3] += (lam_cos * (rho * rho - ax * ax) - lam_sin * ax * ay) / rho3
+    lam_pose[:, 4] += (lam_sin * (rho * rho - ay * ay) - lam_cos * ax * ay) / rho3
 
 
 def _numpy_weights(model: RecurrentPredictor) -> dict[str, Any]:
@@ -177,19 +210,29 @@ def decode_linearized(
     state: RecurrentState,
     controls: np.ndarray | None,
     horizon: int,
+    goal: Any = None,
 ) -> DecoderLinearization:
     """``horizon`` decoder steps of ``model`` from ``state`` (one history) with ``controls
     [horizon, C]`` (None: zeros), kept for :meth:`DecoderLinearization.pullback`.
 
     The same steps as :meth:`RecurrentPredictor.rollout_from` (finite-difference placements
     difference the first control against the state's previous one), equal to float64 rounding
-    (the products sum in another order). ``model`` must satisfy :func:`supports_linearized`."""
+    (the products sum in another order). ``goal``: a goal-conditioned model's world-frame goal
+    ``[1, 6]`` or ``[1, horizon, 6]`` (a tensor, as for ``rollout_from``), else None.
+    ``model`` must satisfy :func:`supports_linearized`."""
     if not supports_linearized(model):
         raise ValueError(
-            "decode_linearized needs a recurrent predictor in eval mode without a goal input"
+            "decode_linearized needs a recurrent predictor in eval mode (model.eval())"
         )
     if state.frame.shape[0] != 1:
         raise ValueError(f"decode_linearized takes one history, got {state.frame.shape[0]}")
+    from hrc_envs.predict.goal import goal_to_frame
+
+    goals = None  # [horizon, 6] in the model's frame
+    checked = model._check_goal(goal, 1, horizon)
+    if checked is not None:
+        g = goal_to_frame(checked, state.heading).detach().cpu().numpy()[0]
+        goals = np.broadcast_to(g, (horizon, g.shape[-1]))
     pl = model.placement
     hidden, layers = model.config.hidden, model.config.layers
     top = layers - 1
@@ -225,6 +268,7 @@ def decode_linearized(
     h2 = 2 * hidden
     frames = np.empty((horizon, _P), dtype)
     tape: list[list[tuple[np.ndarray, ...]]] = []
+    goal_tape: list[tuple[np.ndarray, ...] | None] = []
     for k in range(horizon):
         a = x
         t_pose = term(pl.pose, k)
@@ -234,7 +278,12 @@ def decode_linearized(
         t_vel = term(pl.velocity, k)
         if t_vel is not None:
             b = b + t_vel  # type: ignore[operator]
-        feat = np.concatenate((a[2:], b)) if model.velocity_input else a  # type: ignore[arg-type]
+        parts = [a[2:], b] if model.velocity_input else [a]
+        goal_terms = None
+        if goals is not None:
+            features, goal_terms = _goal_features(a, goals[k])
+            parts.append(features)
+        feat = parts[0] if len(parts) == 1 else np.concatenate(parts)  # type: ignore[arg-type]
         gi = w["w_ih0"] @ feat + w["b_ih0"]
         step: list[tuple[np.ndarray, ...]] = []
         for layer in range(layers):
@@ -253,6 +302,7 @@ def decode_linearized(
             gi, gs[layer] = o[: rows[layer]], o[rows[layer] :]
             hs[layer] = h_new
         tape.append(step)
+        goal_tape.append(goal_terms)
         d = gi
         t_out = term(pl.output, k)
         if t_out is not None:
@@ -260,7 +310,7 @@ def decode_linearized(
         x = a + d if model.residual else d.copy()
         v = d
         frames[k] = x
-    return DecoderLinearization(model, frames, tape, w, size)
+    return DecoderLinearization(model, frames, tape, w, size, goal_tape)
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
