@@ -15,13 +15,12 @@ Prints and writes per variant the iteration counts, their medians and how many h
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import statistics
 from pathlib import Path
 from typing import Any
 
 import torch
-from validation import write_record
+from validation import warm_problem, write_record
 
 from hrc_envs.episodes import load_episodes
 from hrc_envs.plan import (
@@ -66,16 +65,8 @@ def run_variant(name: str, episodes: list[Any], predictor: Any, max_iter: int) -
         cold_its.append(cold.iterations)
         met += bool(cold.success)
         assert cold.warm_start is not None
-        xh = problem.split(cold.warm_start.x)[0].reshape(problem.horizon, -1)  # type: ignore[union-attr]
         for human_as, its in warm.items():
-            observed = None if human_as == "planned" else ep.future[0]
-            human = task.human.advanced(xh[:1], observed, shrink=True)
-            moved = dataclasses.replace(ep, robot_start=cold.robot[0])
-            later = dataclasses.replace(handover_task(moved, predictor, cfg), human=human)
-            p2 = later.problem(
-                later.select("human", "robot", "joint"),
-                robot_previous_control=cold.controls_robot[0],
-            )
+            p2 = warm_problem(task, ep, cold, predictor, human_as, shrink=True, config=cfg)
             options = SolverOptions(max_iter=max_iter, max_wall_time=600.0, **warm_changes)
             its.append(solve(p2, options, warm=shift_warm_start(p2, cold, 1)).iterations)
     return {

@@ -16,12 +16,11 @@ the iteration counts, their median and how many hit the iteration limit.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 from pathlib import Path
 from typing import Any
 
 import torch
-from validation import summary, write_record
+from validation import summary, warm_problem, write_record
 
 from hrc_envs.episodes import load_episodes
 from hrc_envs.plan import (
@@ -68,17 +67,11 @@ def main(argv: list[str] | None = None) -> int:
         cold_iterations.append(cold.iterations)
         if cold.warm_start is None:
             continue
-        xh = problem.split(cold.warm_start.x)[0].reshape(problem.horizon, -1)  # type: ignore[union-attr]
         line = f"episode {ep.index}: cold {cold.status} {cold.iterations}"
         for human_as in ("planned", "recorded"):
-            observed = None if human_as == "planned" else ep.future[0]
             for horizon in HORIZONS:
-                human = task.human.advanced(xh[:1], observed, shrink=horizon == "shrinking")
-                moved = dataclasses.replace(ep, robot_start=cold.robot[0])
-                later = dataclasses.replace(handover_task(moved, predictor), human=human)
-                p2 = later.problem(
-                    later.select("human", "robot", "joint"),
-                    robot_previous_control=cold.controls_robot[0],
+                p2 = warm_problem(
+                    task, ep, cold, predictor, human_as, shrink=horizon == "shrinking"
                 )
                 for name, changes in SETTINGS.items():
                     options = SolverOptions(max_iter=args.max_iter, max_wall_time=600.0, **changes)

@@ -391,10 +391,7 @@ class PepperKinematics:
         _check_last_dim(
             joints, len(self.joint_names), "joints", f" (J = {len(self.joint_names)} joints)"
         )
-        if isinstance(frames, str):
-            raise InvalidInputError("frames must be a sequence of frame names, not a single string")
-        names = self.frame_names if frames is None else tuple(frames)
-        return self._run(names, joints, fold=False)
+        return self._run(frames, joints, fold=False)
 
     def _folded_plan(
         self, names: tuple[str, ...], like: Tensor, fold: bool
@@ -482,14 +479,15 @@ class PepperKinematics:
         Returns:
             :class:`PepperFrames`: ``positions [..., F, 3]`` (m), ``rotations [..., F, 3, 3]``.
         """
+        return self._run(frames, self.full_joints(base, arm), fold=True)
+
+    def _run(self, frames: Sequence[str] | None, joints: Tensor, *, fold: bool) -> PepperFrames:
+        """FK of ``joints [..., J]`` for ``frames`` (None: all); ``fold``: the joints other than
+        the base's and the right arm's are at home (their bodies are constants,
+        :meth:`_folded_plan`)."""
         if isinstance(frames, str):
             raise InvalidInputError("frames must be a sequence of frame names, not a single string")
         names = self.frame_names if frames is None else tuple(frames)
-        return self._run(names, self.full_joints(base, arm), fold=True)
-
-    def _run(self, names: tuple[str, ...], joints: Tensor, *, fold: bool) -> PepperFrames:
-        """FK of ``joints [..., J]`` for ``names``; ``fold``: the joints other than the base's
-        and the right arm's are at home (their bodies are constants, :meth:`_folded_plan`)."""
         steps, frame_consts = self._folded_plan(names, joints, fold)
         batch = joints.shape[:-1]
         q = joints - torch.as_tensor(self._qpos0, dtype=joints.dtype, device=joints.device)

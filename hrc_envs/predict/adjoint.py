@@ -31,15 +31,15 @@ state after the encoder, or after earlier steps) are constants.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 from scipy.special import expit
 
-from hrc_envs.predict.representation import POSE6D_DIM
-
-if TYPE_CHECKING:
-    from hrc_envs.predict.recurrent import RecurrentPredictor, RecurrentState
+from hrc_envs.predict.cpu_kernel import IDENTITY, Frame, world_poses
+from hrc_envs.predict.goal import goal_to_frame
+from hrc_envs.predict.recurrent import RecurrentPredictor, RecurrentState
+from hrc_envs.predict.representation import _EPS, POSE6D_DIM
 
 __all__ = [
     "DecoderLinearization",
@@ -54,8 +54,6 @@ _P = POSE6D_DIM
 def supports_linearized(model: Any) -> bool:
     """Whether :func:`decode_linearized` handles ``model``: a recurrent predictor (with or
     without a goal input) in evaluation mode."""
-    from hrc_envs.predict.recurrent import RecurrentPredictor
-
     return isinstance(model, RecurrentPredictor) and not model.training
 
 
@@ -226,8 +224,6 @@ def decode_linearized(
         )
     if state.frame.shape[0] != 1:
         raise ValueError(f"decode_linearized takes one history, got {state.frame.shape[0]}")
-    from hrc_envs.predict.goal import goal_to_frame
-
     goals = None  # [horizon, 6] in the model's frame
     checked = model._check_goal(goal, 1, horizon)
     if checked is not None:
@@ -333,22 +329,10 @@ class StatesLinearization:
         states: ``[T, 66]`` MoGaze states (m, rad).
     """
 
-    def __init__(
-        self, frames: np.ndarray, heading: tuple[float, float, float, float] | None
-    ) -> None:
-        from hrc_envs.predict.representation import _EPS
-
+    def __init__(self, frames: np.ndarray, heading: Frame | None) -> None:
         steps = frames.shape[0]
-        self._heading = heading
-        world = frames.copy()
-        if heading is not None:
-            ox, oy, cos, sin = heading
-            for i, j in ((0, 1), (3, 4), (6, 7)):
-                x, y = frames[:, i], frames[:, j]
-                world[:, i] = cos * x - sin * y
-                world[:, j] = sin * x + cos * y
-            world[:, 0] += ox
-            world[:, 1] += oy
+        self._heading = IDENTITY if heading is None else heading
+        world = world_poses(frames, self._heading)
         d6 = world[:, 3:].reshape(steps, -1, 6)
         a1, a2 = d6[..., :3], d6[..., 3:]
         n1_raw = np.sqrt((a1 * a1).sum(-1, keepdims=True))
@@ -415,10 +399,6 @@ class StatesLinearization:
         lam_a1 = (lam_b1 - np.where(self._n1_free, b1 * proj, 0.0)) * self._inv_n1
         d6 = np.concatenate((lam_a1, lam_a2), axis=-1).reshape(k, steps, -1)
         out = np.concatenate((cot[:, :, :3], d6), axis=-1)
-        if self._heading is not None:  # the transpose of the turn
-            _ox, _oy, cos, sin = self._heading
-            for i, j in ((0, 1), (3, 4), (6, 7)):
-                x, y = out[:, :, i].copy(), out[:, :, j]
-                out[:, :, i] = cos * x + sin * y
-                out[:, :, j] = cos * y - sin * x
-        return out
+        # the transpose of the heading turn: the turn by minus the angle, no shift
+        _ox, _oy, cos, sin = self._heading
+        return world_poses(out.reshape(k * steps, -1), (0.0, 0.0, cos, -sin)).reshape(out.shape)

@@ -46,6 +46,7 @@ __all__ = [
     "prepare_history",
     "relative_goal_features_into",
     "rotation_6d_to_euler_into",
+    "world_poses",
 ]
 
 _JOINTS = len(JOINT_NAMES)
@@ -370,6 +371,22 @@ class NumpyKernel:
                 fn(*args)
             out[i] = tape[i + 1, pre:base]
         return out
+
+
+def world_poses(poses: np.ndarray, frame: Frame) -> np.ndarray:
+    """Model-frame poses ``[N, 129]`` in the world (:func:`~hrc_envs.predict.representation.
+    from_heading_frame`): the base position and both base 6-D columns turned by the frame's
+    heading, the position moved by its origin; a new array of the same dtype."""
+    out = poses.copy()
+    if frame == IDENTITY:
+        return out
+    ox, oy, cos, sin = frame
+    x, y = poses[:, 0:9:3], poses[:, 1:9:3]  # base position, base 6-D columns
+    out[:, 0:9:3] = cos * x - sin * y
+    out[:, 1:9:3] = sin * x + cos * y
+    out[:, 0] += ox
+    out[:, 1] += oy
+    return out
 
 
 def relative_goal_features_into(

@@ -62,13 +62,13 @@ from hrc_envs.predict.base import GOAL_DIM, MotionPredictor, _finite_array
 from hrc_envs.predict.config import PredictorConfig
 from hrc_envs.predict.controls import PLACEMENTS, ControlPlacement
 from hrc_envs.predict.cpu_kernel import (
-    IDENTITY,
     Frame,
     NumpyKernel,
     NumpyWeights,
     prepare_history,
     relative_goal_features_into,
     rotation_6d_to_euler_into,
+    world_poses,
 )
 from hrc_envs.predict.goal import goal_to_frame, relative_goal_features
 from hrc_envs.predict.representation import (
@@ -629,16 +629,7 @@ def _states_numpy(kernel: NumpyKernel, poses: np.ndarray, frame: Frame) -> np.nd
 def _world_numpy(_kernel: NumpyKernel, poses: np.ndarray, frame: Frame) -> np.ndarray:
     """Model-frame poses ``[T, 129]`` to the world (:func:`from_heading_frame`): a new array of
     the same dtype."""
-    out = poses.copy()
-    if frame == IDENTITY:
-        return out
-    ox, oy, cos, sin = frame
-    x, y = poses[:, 0:9:3], poses[:, 1:9:3]  # base position, base 6-D columns
-    out[:, 0:9:3] = cos * x - sin * y
-    out[:, 1:9:3] = sin * x + cos * y
-    out[:, 0] += ox
-    out[:, 1] += oy
-    return out
+    return world_poses(poses, frame)
 
 
 class RecurrentPredictor(MotionPredictor):
