@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 import torch
 
+from hrc_envs.errors import InvalidInputError
 from hrc_envs.plan import (
     Aggregation,
     ArmLimitConstraint,
@@ -109,6 +110,40 @@ def test_arm_limits_are_linear_and_match_finite_differences(task) -> None:  # ty
     _check(task, c, optimize_human=False)
 
 
+@pytest.mark.parametrize("optimize_human", [True, False])
+def test_linear_rows_read_off_unit_controls_equal_autograd(task, optimize_human) -> None:  # type: ignore[no-untyped-def]
+    c = ArmLimitConstraint(task.robot_kinematics, margin=0.1)
+    problem = task.problem([c], optimize_human=optimize_human)
+    ev = problem.evaluator
+    x = _point(problem, seed=3)
+    rows = np.arange(c.rows(T))
+    assert set(rows) <= set(ev.linear_rows)
+    np.testing.assert_allclose(ev.values(x)[rows], problem.bind(c).value(x), rtol=0, atol=1e-12)
+    thesis = ev.jacobian_one_backward_per_row(x)[rows]  # autograd, one backward per row
+    np.testing.assert_allclose(ev.jacobian_dense(x)[rows], thesis, rtol=0, atol=1e-12)
+    assert not ev.jacobian_dense(x)[rows, : problem.n_human].any()
+
+
+def test_linear_rows_of_a_fixed_robot_are_constant(task) -> None:  # type: ignore[no-untyped-def]
+    c = ArmLimitConstraint(task.robot_kinematics, margin=0.1)
+    problem = task.problem([c], optimize_robot=False)
+    x = _point(problem)
+    rows = np.arange(c.rows(T))
+    np.testing.assert_allclose(
+        problem.evaluator.values(x)[rows], problem.bind(c).value(x), rtol=0, atol=1e-12
+    )
+    assert not problem.evaluator.jacobian_dense(x)[rows].any()
+
+
+def test_a_linear_constraint_reading_the_human_is_refused(task) -> None:  # type: ignore[no-untyped-def]
+    class LinearHumanGoal(GoalConstraint):
+        linear = True
+
+    c = LinearHumanGoal("human", "rPalm", [0.5, 1.0, 0.8])
+    with pytest.raises(InvalidInputError, match="marked linear but reads the human"):
+        task.problem([c]).evaluator  # noqa: B018
+
+
 def test_a_human_only_problem_has_no_robot_columns(task) -> None:  # type: ignore[no-untyped-def]
     c = GoalConstraint("human", "rPalm", [0.5, 1.0, 0.8])
     problem = task.problem([c], optimize_robot=False)
@@ -167,3 +202,35 @@ def test_all_constraints_together_match_finite_differences(task) -> None:  # typ
     ev = problem.evaluator
     rows, cols = ev.structure()
     np.testing.assert_allclose(ev.jacobian(x), jac[rows, cols])
+
+
+def test_with_robot_shares_the_humans_features_and_not_the_robots(task) -> None:  # type: ignore[no-untyped-def]
+    problem = task.problem([HandoverConstraint()], optimize_human=False)
+    traj = problem.shoot(problem.initial_guess())
+    palms, frame = traj.human_palms(), traj.robot_frame("r_palm")
+    moved = traj.robot.clone()
+    moved[..., 0] += 0.3
+    other = traj.with_robot(moved)
+    assert other.human_palms() is palms  # computed once, shared
+    assert other.human is traj.human and other.robot is moved
+    torch.testing.assert_close(other.robot_frame("r_palm")[..., 0], frame[..., 0] + 0.3)
+    fresh = problem.trajectories(traj.human, moved)
+    torch.testing.assert_close(handover_loss(other), handover_loss(fresh), rtol=0, atol=0)
+
+
+def test_a_fixed_human_problem_gives_the_same_rows_as_a_fresh_evaluator(task) -> None:  # type: ignore[no-untyped-def]
+    constraints = [
+        HandoverConstraint(),
+        SceneCollisionConstraint("human", task.sdf, radius=0.3),
+        JointCollisionConstraint(0.5),
+    ]
+    problem = task.problem(constraints, optimize_human=False)
+    rng = np.random.default_rng(4)
+    points = [0.1 * rng.standard_normal(problem.n) for _ in range(3)]
+    ev = problem.evaluator
+    for x in points:  # one evaluator over several iterates (the human's features shared)
+        values, jac = ev.values(x), ev.jacobian_dense(x)
+        ev_fresh = task.problem(constraints, optimize_human=False).evaluator
+        np.testing.assert_allclose(values, ev_fresh.values(x), rtol=0, atol=1e-14)
+        np.testing.assert_allclose(jac, ev_fresh.jacobian_dense(x), rtol=0, atol=1e-14)
+        np.testing.assert_allclose(jac, ev.jacobian_one_backward_per_row(x), rtol=1e-9, atol=1e-12)

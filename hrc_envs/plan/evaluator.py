@@ -15,7 +15,8 @@ For a decision vector ``x`` the evaluator
    the human (the human model's pullback, all rows at once), and through f^R the rows that depend
    on the robot — again one batched pass. Rows whose gradient with respect to the human
    trajectory is zero are left out of the predictor pass (exactly, not by tolerance).
-3. Linear constraints (Pepper's arm limits) have a constant Jacobian, computed once.
+3. Linear constraints (Pepper's arm limits, robot-only) have a constant Jacobian, computed once
+   from one batched evaluation at the unit controls.
 
 ipopt asks for the constraints, then the Jacobian, at the same ``x``: the forward pass (and its
 graph) is kept between those calls and the Jacobian is cached; a new ``x`` replaces both.
@@ -34,11 +35,15 @@ from typing import TYPE_CHECKING
 import numpy as np
 import torch
 
+from hrc_envs.errors import InvalidInputError
+from hrc_envs.kinematics.human import STATE_DIM as HUMAN_STATE_DIM
 from hrc_envs.kinematics.pepper import CONTROL_DIM
+from hrc_envs.kinematics.pepper import STATE_DIM as ROBOT_STATE_DIM
 from hrc_envs.plan.constraints import Constraint
 
 if TYPE_CHECKING:
     from hrc_envs.plan.problem import Problem
+    from hrc_envs.plan.trajectories import Trajectories
 
 __all__ = ["ConstraintEvaluator", "EvaluatorStats"]
 
@@ -115,38 +120,50 @@ class ConstraintEvaluator:
         self._setup_linear()
         self._setup_structure()
         self._pass: _Pass | None = None
+        self._fixed_human: Trajectories | None = None  # a human not optimised, with its features
 
     # ------------------------------------------------------------------ setup
 
     def _setup_linear(self) -> None:
         """Constant Jacobian and offset of the linear rows: ``g_lin(x) = g0 + J x``."""
-        p = self.problem
         m_lin = self._lin_rows.size
         if m_lin == 0:
             self._lin_J = np.zeros((0, self.n))
             self._lin_g0 = np.zeros(0)
             return
-        x0 = np.zeros(self.n)
         rows_J, rows_g = [], []
         for c, _ in self._linear:
-            bound = p.bind(c)
-            rows_J.append(self._dense_batched(c, x0))
-            rows_g.append(bound.value(x0))
+            J, g0 = self._affine(c)
+            rows_J.append(J)
+            rows_g.append(g0)
         self._lin_J = np.concatenate(rows_J)
         self._lin_g0 = np.concatenate(rows_g)
 
-    def _dense_batched(self, c: Constraint, x: np.ndarray) -> np.ndarray:
+    def _affine(self, c: Constraint) -> tuple[np.ndarray, np.ndarray]:
+        """``(J [rows, n], g(0) [rows])`` of a linear constraint, ``g(x) = g(0) + J x``.
+
+        Read off one batched evaluation at ``x = 0`` and at every unit robot control:
+        ``J[:, j] = g(e_j) - g(0)``, exact for affine rows up to rounding (a tenth of the time of
+        a batched backward over the rows). Linear constraints read only the robot: the human's
+        shooting through a predictor is not affine in its controls."""
         p = self.problem
-        xt = torch.as_tensor(x, dtype=p.dtype).clone().requires_grad_(True)
-        xh = xt[: p.n_human].reshape(p.horizon, p.human_dim) if p.n_human else None
-        xr = xt[p.n_human :].reshape(p.horizon, CONTROL_DIM) if p.n_robot else None
-        human, robot = p.shoot_tensors(xh, xr)
-        g = c.evaluate(p.trajectories(human, robot))
-        eye = torch.eye(g.shape[0], dtype=g.dtype)
-        (J,) = torch.autograd.grad(
-            g, xt, eye, is_grads_batched=True, allow_unused=True, materialize_grads=True
-        )
-        return J.numpy().astype(float)
+        if "human" in c.agents:
+            raise InvalidInputError(
+                f"constraint {c.name!r} is marked linear but reads the human; only robot-only "
+                "constraints can be linear (the human's shooting is not affine in its controls)"
+            )
+        T, nr = p.horizon, p.n_robot
+        if nr:
+            units = torch.cat([torch.zeros(1, nr, dtype=p.dtype), torch.eye(nr, dtype=p.dtype)])
+            robot = p.shoot_robot(units.reshape(nr + 1, T, CONTROL_DIM))
+        else:  # the robot is not optimised: its fixed plan, g constant
+            robot = p.shoot_robot(None)[None]
+        human = torch.zeros(T, HUMAN_STATE_DIM, dtype=p.dtype).expand(robot.shape[0], T, -1)
+        g = c.evaluate(p.trajectories(human, robot)).reshape(robot.shape[0], -1)
+        g = g.detach().numpy().astype(float)
+        J = np.zeros((g.shape[1], self.n))
+        J[:, p.n_human :] = (g[1:] - g[:1]).T
+        return J, g[0].copy()
 
     def _setup_structure(self) -> None:
         p = self.problem
@@ -191,20 +208,24 @@ class ConstraintEvaluator:
         if self._lin_rows.size:
             values[self._lin_rows] = self._lin_g0 + self._lin_J @ x
         if self._nonlinear:
-            pull_h = xr = None
-            if p.n_human:  # the predictor's pullback, not autograd (HumanModel.linearized)
-                assert p.human_model is not None
-                xh = x[: p.n_human].reshape(p.horizon, p.human_dim)
-                human, pull_h = p.human_model.linearized(xh)
-            else:
-                human = p.shoot_human(None)
+            pull_h = xr = h_leaf = r_leaf = None  # a leaf only for an agent being optimised
             if p.n_robot:
                 xr = torch.as_tensor(x[p.n_human :], dtype=p.dtype).reshape(p.horizon, CONTROL_DIM)
                 xr.requires_grad_(True)
             robot = p.shoot_robot(xr)
-            h_leaf = human.detach().requires_grad_(True)
-            r_leaf = robot.detach().requires_grad_(True)
-            traj = p.trajectories(h_leaf, r_leaf)
+            r_leaf = robot.detach().requires_grad_(p.n_robot > 0)
+            if p.n_human:  # the predictor's pullback, not autograd (HumanModel.linearized)
+                assert p.human_model is not None
+                xh = x[: p.n_human].reshape(p.horizon, p.human_dim)
+                human, pull_h = p.human_model.linearized(xh)
+                h_leaf = human.detach().requires_grad_(True)
+                traj = p.trajectories(h_leaf, r_leaf)
+            else:  # a fixed human: shot once, its FK and features shared by every iterate
+                if self._fixed_human is None:
+                    self._fixed_human = p.trajectories(p.shoot_human(None).detach(), r_leaf)
+                traj = self._fixed_human.with_robot(r_leaf)
+            if not p.n_robot:
+                r_leaf = None
             groups = []
             for rows_idx, members in self._groups:
                 g = torch.cat([c.evaluate(traj).reshape(-1) for c in members])
@@ -229,15 +250,21 @@ class ConstraintEvaluator:
         assert run.graph is not None
         pull_h, xr, robot, h_leaf, r_leaf, groups = run.graph
         m_nl = self._nl_rows.size
-        dtype = h_leaf.dtype
-        dh = torch.zeros(m_nl, *h_leaf.shape, dtype=dtype)
-        dr = torch.zeros(m_nl, *r_leaf.shape, dtype=dtype)
+        dtype = p.dtype
+        T = p.horizon
+        dh = torch.zeros(m_nl, T, HUMAN_STATE_DIM, dtype=dtype)
+        dr = torch.zeros(m_nl, T, ROBOT_STATE_DIM, dtype=dtype)
         last = len(self._groups) - 1
         for k, ((idx, _members), key, g) in enumerate(
             zip(self._groups, self._group_keys, groups, strict=True)
         ):
-            leaves = [t for a, t in (("human", h_leaf), ("robot", r_leaf)) if a in key]
-            if not leaves:
+            read = [
+                (a, t)
+                for a, t in (("human", h_leaf), ("robot", r_leaf))
+                if a in key and t is not None
+            ]
+            leaves = [t for _a, t in read]
+            if not leaves:  # rows of fixed agents only: constant, a zero Jacobian
                 continue
             if g.shape[0] == 1:  # one row: a plain backward (vmap's batching costs a third more)
                 grads = tuple(
@@ -255,7 +282,7 @@ class ConstraintEvaluator:
                 )  # fmt: skip
             self.stats.backward_calls += 1
             index = torch.as_tensor(idx)
-            for a, grad in zip([a for a in ("human", "robot") if a in key], grads, strict=True):
+            for (a, _t), grad in zip(read, grads, strict=True):
                 (dh if a == "human" else dr)[index] = grad
         jac_h = jac_r = None
         if pull_h is not None:
@@ -362,6 +389,8 @@ class ConstraintEvaluator:
             xr = xt[p.n_human :].reshape(p.horizon, CONTROL_DIM) if p.n_robot else None
             human, robot = p.shoot_tensors(xh, xr)
             g = c.evaluate(p.trajectories(human, robot)).reshape(-1)
+            if not g.requires_grad:  # rows of agents that are not optimised: constant
+                continue
             for i in range(g.shape[0]):
                 (grad,) = torch.autograd.grad(
                     g[i], xt, retain_graph=i + 1 < g.shape[0], allow_unused=True
@@ -371,5 +400,6 @@ class ConstraintEvaluator:
         return dense
 
     def invalidate(self) -> None:
-        """Forget the cached pass (after changing the problem in place)."""
+        """Forget the cached pass and fixed human (after changing the problem in place)."""
         self._pass = None
+        self._fixed_human = None

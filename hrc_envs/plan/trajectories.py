@@ -3,7 +3,8 @@
 :class:`Trajectories` holds the human states ``[..., T, 66]`` and the robot states ``[..., T, 8]``
 (step ``t`` is the state at time ``(t + 1)·dt``: the initial states are not repeated) and computes,
 on first use and once, what the constraints need: the human's joint positions and palms (FK), its
-heading, the robot's frames (Pepper FK) and heading. Leading batch dimensions are allowed, so the
+heading, the robot's frames (Pepper FK) and heading. :meth:`Trajectories.with_robot` pairs the same
+human, and its computed features, with another robot trajectory. Leading batch dimensions are allowed, so the
 sampling baseline scores 100 candidate futures with the same constraint code.
 """
 
@@ -70,17 +71,27 @@ class Trajectories:
         self.human_kinematics = human_kinematics
         self.robot_kinematics = robot_kinematics
         self.dt = dt
-        self._cache: dict[object, Tensor] = {}
+        self._human_cache: dict[object, Tensor] = {}  # features of the human states
+        self._robot_cache: dict[object, Tensor] = {}  # features of the robot states
 
     @property
     def steps(self) -> int:
         """Number of time steps T."""
         return int(self.human.shape[-2])
 
-    def _cached(self, key: object, make) -> Tensor:  # type: ignore[no-untyped-def]
-        if key not in self._cache:
-            self._cache[key] = make()
-        return self._cache[key]
+    def with_robot(self, robot: Tensor) -> Trajectories:
+        """The same human, sharing the features already (and later) computed from it, with
+        another robot trajectory: for a solve that keeps the human fixed, the human's FK runs
+        once, not once per iterate."""
+        out = Trajectories(self.human, robot, self.human_kinematics, self.robot_kinematics, self.dt)
+        out._human_cache = self._human_cache
+        return out
+
+    @staticmethod
+    def _cached(cache: dict[object, Tensor], key: object, make) -> Tensor:  # type: ignore[no-untyped-def]
+        if key not in cache:
+            cache[key] = make()
+        return cache[key]
 
     # ------------------------------------------------------------------ human
 
@@ -89,19 +100,22 @@ class Trajectories:
         return self._fk()[0]
 
     def _fk(self) -> tuple[Tensor, Tensor]:
-        if "fk" not in self._cache:
+        cache = self._human_cache
+        if "fk" not in cache:
             fk = self.human_kinematics.forward(self.human)
-            self._cache["fk"] = fk.positions
-            self._cache["fk_rot"] = fk.rotations
-        return self._cache["fk"], self._cache["fk_rot"]
+            cache["fk"] = fk.positions
+            cache["fk_rot"] = fk.rotations
+        return cache["fk"], cache["fk_rot"]
 
     def human_palms(self) -> Tensor:
         """``[..., T, 2, 3]`` human palm positions (m), right then left."""
-        return self._cached("palms", lambda: self.human_kinematics.palms(*self._fk()))
+        return self._cached(
+            self._human_cache, "palms", lambda: self.human_kinematics.palms(*self._fk())
+        )
 
     def human_heading(self) -> Tensor:
         """``[..., T, 2]`` unit heading of the human base on the floor."""
-        return self._cached("h_heading", lambda: human_heading(self.human))
+        return self._cached(self._human_cache, "heading", lambda: human_heading(self.human))
 
     def human_base_xy(self) -> Tensor:
         """``[..., T, 2]`` human base position on the floor (m)."""
@@ -115,12 +129,15 @@ class Trajectories:
 
     def robot_heading(self) -> Tensor:
         """``[..., T, 2]`` unit heading (cos yaw, sin yaw) of Pepper's base."""
-        return self._cached("r_heading", lambda: PepperKinematics.facing(self.robot[..., :3]))
+        return self._cached(
+            self._robot_cache, "heading", lambda: PepperKinematics.facing(self.robot[..., :3])
+        )
 
     def robot_frame(self, name: str) -> Tensor:
         """``[..., T, 3]`` world position (m) of a Pepper frame (FK, cached per name)."""
         return self._cached(
-            ("robot", name),
+            self._robot_cache,
+            name,
             lambda: self.robot_kinematics.forward(
                 self.robot[..., :3], self.robot[..., 3:], (name,)
             ).positions[..., 0, :],

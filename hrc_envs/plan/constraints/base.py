@@ -73,7 +73,8 @@ class Constraint(abc.ABC):
     Attributes:
         name: label used in reports and errors.
         agents: the trajectories the constraint reads (``{"human"}``, ``{"robot"}`` or both).
-        linear: True when the rows are affine in the controls (their Jacobian is computed once).
+        linear: True when the rows are affine in the robot controls and read only the robot
+            (their Jacobian is computed once); the human's shooting is never affine.
     """
 
     name: str = "constraint"
