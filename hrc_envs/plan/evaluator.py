@@ -15,8 +15,7 @@ For a decision vector ``x`` the evaluator
    the human (the human model's pullback, all rows at once), and through f^R the rows that depend
    on the robot — again one batched pass. Rows whose gradient with respect to the human
    trajectory is zero are left out of the predictor pass (exactly, not by tolerance).
-3. Linear constraints (Pepper's arm limits, robot-only) have a constant Jacobian, computed once
-   from one batched evaluation at the unit controls.
+3. Linear constraints (Pepper's arm limits, robot-only) have a constant Jacobian, computed once.
 
 ipopt asks for the constraints, then the Jacobian, at the same ``x``: the forward pass (and its
 graph) is kept between those calls and the Jacobian is cached; a new ``x`` replaces both.
@@ -140,30 +139,29 @@ class ConstraintEvaluator:
         self._lin_g0 = np.concatenate(rows_g)
 
     def _affine(self, c: Constraint) -> tuple[np.ndarray, np.ndarray]:
-        """``(J [rows, n], g(0) [rows])`` of a linear constraint, ``g(x) = g(0) + J x``.
-
-        Read off one batched evaluation at ``x = 0`` and at every unit robot control:
-        ``J[:, j] = g(e_j) - g(0)``, exact for affine rows up to rounding (a tenth of the time of
-        a batched backward over the rows). Linear constraints read only the robot: the human's
-        shooting through a predictor is not affine in its controls."""
+        """``(J [rows, n], g(0) [rows])`` of a linear constraint, ``g(x) = g(0) + J x``: one
+        batched backward through the robot's shooting alone. Linear constraints read only the
+        robot (the human's shooting is not affine in its controls), so the predictor never runs
+        here."""
         p = self.problem
         if "human" in c.agents:
             raise InvalidInputError(
                 f"constraint {c.name!r} is marked linear but reads the human; only robot-only "
                 "constraints can be linear (the human's shooting is not affine in its controls)"
             )
-        T, nr = p.horizon, p.n_robot
-        if nr:
-            units = torch.cat([torch.zeros(1, nr, dtype=p.dtype), torch.eye(nr, dtype=p.dtype)])
-            robot = p.shoot_robot(units.reshape(nr + 1, T, CONTROL_DIM))
-        else:  # the robot is not optimised: its fixed plan, g constant
-            robot = p.shoot_robot(None)[None]
-        human = torch.zeros(T, HUMAN_STATE_DIM, dtype=p.dtype).expand(robot.shape[0], T, -1)
-        g = c.evaluate(p.trajectories(human, robot)).reshape(robot.shape[0], -1)
-        g = g.detach().numpy().astype(float)
-        J = np.zeros((g.shape[1], self.n))
-        J[:, p.n_human :] = (g[1:] - g[:1]).T
-        return J, g[0].copy()
+        T = p.horizon
+        human = torch.zeros(T, HUMAN_STATE_DIM, dtype=p.dtype)  # not read
+        xr = torch.zeros(p.n_robot, dtype=p.dtype, requires_grad=True)
+        robot = p.shoot_robot(xr.reshape(T, CONTROL_DIM) if p.n_robot else None)
+        g = c.evaluate(p.trajectories(human, robot)).reshape(-1)
+        J = np.zeros((g.shape[0], self.n))
+        if p.n_robot:
+            eye = torch.eye(g.shape[0], dtype=g.dtype)
+            (jr,) = torch.autograd.grad(
+                g, xr, eye, is_grads_batched=True, allow_unused=True, materialize_grads=True
+            )
+            J[:, p.n_human :] = jr.numpy()
+        return J, g.detach().numpy().astype(float)
 
     def _setup_structure(self) -> None:
         p = self.problem

@@ -281,16 +281,12 @@ class _Increments:
 
 def _pair_rows(matrix: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Rows of ``matrix`` grouped in pairs ``J_b = -J_a`` (a lower and an upper bound of the same
-    affine function, like Pepper's arm limits): ``(kept [k], partner [k])``, partner -1 if none.
-
-    Entries are compared rounded to 12 decimals: the evaluator reads linear rows off differences
-    of evaluations, so a row and its negation can differ by rounding (1e-16); a pair missed
-    because an entry sits on a rounding boundary stays two one-sided rows, which is still exact."""
+    affine function, like Pepper's arm limits): ``(kept [k], partner [k])``, partner -1 if none."""
     seen: dict[bytes, int] = {}
     kept: list[int] = []
     partner: list[int] = []
     slot: dict[int, int] = {}
-    for i, row in enumerate(np.round(np.asarray(matrix, dtype=float), 12)):
+    for i, row in enumerate(np.asarray(matrix, dtype=float)):
         row = row + 0.0  # -0.0 -> 0.0
         mate = seen.pop((-row + 0.0).tobytes(), None)
         if mate is not None and partner[slot[mate]] < 0:
