@@ -16,6 +16,7 @@ import torch
 from hrc_envs.assets.paths import PEPPER_XML, mjcf_dir
 from hrc_envs.errors import InvalidInputError, UnknownNameError
 from hrc_envs.kinematics.pepper import (
+    DynamicsLinearization,
     ARM_JOINTS,
     BASE_JOINTS,
     CONTROL_DIM,
@@ -548,3 +549,29 @@ def test_forward_folds_the_home_joints_exactly(kin, frames):  # type: ignore[no-
         torch.testing.assert_close(a, b, rtol=0, atol=1e-12)
     with pytest.raises(UnknownNameError, match="unknown Pepper frame"):
         kin.forward(base, arm, ("nope",))
+
+
+@pytest.mark.parametrize("steps", [1, 2, 40])
+def test_numpy_dynamics_and_their_pullback_equal_rollout_dynamics_under_autograd(steps) -> None:
+    rng = np.random.default_rng(steps)
+    state0 = rng.standard_normal(8)
+    controls = rng.standard_normal((steps, 7))  # yaw turns by up to radians: cos and sin both vary
+    lin = DynamicsLinearization(state0, controls, dt=0.05)
+    u = torch.tensor(controls, requires_grad=True)
+    states = rollout_dynamics(torch.tensor(state0), u, dt=0.05)
+    np.testing.assert_allclose(lin.states, states.detach().numpy(), rtol=0, atol=1e-14)
+    cot = rng.standard_normal((5, steps, 8))
+    (expected,) = torch.autograd.grad(states, u, torch.tensor(cot), is_grads_batched=True)
+    np.testing.assert_allclose(lin.pullback(cot), expected.numpy(), rtol=0, atol=1e-12)
+
+
+def test_numpy_dynamics_reject_bad_shapes() -> None:
+    with pytest.raises(InvalidInputError, match="state0 must have shape"):
+        DynamicsLinearization(np.zeros(7), np.zeros((3, 7)), 0.05)
+    with pytest.raises(InvalidInputError, match="controls must have shape"):
+        DynamicsLinearization(np.zeros(8), np.zeros((3, 6)), 0.05)
+    with pytest.raises(InvalidInputError, match="dt must be"):
+        DynamicsLinearization(np.zeros(8), np.zeros((3, 7)), 0.0)
+    lin = DynamicsLinearization(np.zeros(8), np.zeros((3, 7)), 0.05)
+    with pytest.raises(InvalidInputError, match="cotangent must have shape"):
+        lin.pullback(np.zeros((2, 4, 8)))

@@ -39,6 +39,7 @@ __all__ = [
     "BASE_JOINTS",
     "CONTROL_DIM",
     "STATE_DIM",
+    "DynamicsLinearization",
     "PepperFrames",
     "PepperKinematics",
     "pepper_dynamics",
@@ -607,3 +608,55 @@ def rollout_dynamics(state0: Tensor, controls: Tensor, dt: float = 0.05) -> Tens
     yaw = state0[..., 2, None] + turned
     arm = state0[..., None, 3:] + torch.cumsum(controls[..., 2:] * dt, dim=-2)
     return torch.cat([torch.stack([x, y, yaw], dim=-1), arm], dim=-1)
+
+
+class DynamicsLinearization:
+    """One robot rollout of f^R in NumPy and its vector-Jacobian product (the planner's robot
+    half: :meth:`pullback` replaces a batched autograd backward through
+    :func:`rollout_dynamics`).
+
+    Attributes:
+        states: ``[T, 8]`` the states after each step, as :func:`rollout_dynamics` returns them.
+    """
+
+    def __init__(self, state0: np.ndarray, controls: np.ndarray, dt: float) -> None:
+        state0 = np.asarray(state0, dtype=float)
+        controls = np.asarray(controls, dtype=float)
+        if state0.shape != (STATE_DIM,):
+            raise InvalidInputError(f"state0 must have shape [{STATE_DIM}], got {state0.shape}")
+        if controls.ndim != 2 or controls.shape[1] != CONTROL_DIM:
+            raise InvalidInputError(
+                f"controls must have shape [T, {CONTROL_DIM}], got {controls.shape}"
+            )
+        self.dt = dt = _check_dt(dt)
+        v, omega = controls[:, 0], controls[:, 1]
+        turned = np.cumsum(omega * dt)
+        yaw_before = state0[2] + np.concatenate([[0.0], turned[:-1]])
+        self._cos, self._sin, self._v = np.cos(yaw_before), np.sin(yaw_before), v
+        states = np.empty((controls.shape[0], STATE_DIM))
+        states[:, 0] = state0[0] + np.cumsum(self._cos * v * dt)
+        states[:, 1] = state0[1] + np.cumsum(self._sin * v * dt)
+        states[:, 2] = state0[2] + turned
+        states[:, 3:] = state0[3:] + np.cumsum(controls[:, 2:] * dt, axis=0)
+        self.states = states
+
+    def pullback(self, cotangent: np.ndarray) -> np.ndarray:
+        """``[k, T, 8]`` cotangents of :attr:`states` -> ``[k, T, 7]`` of the controls."""
+        lam = np.asarray(cotangent, dtype=float)
+        if lam.ndim != 3 or lam.shape[1:] != self.states.shape:
+            raise InvalidInputError(
+                f"cotangent must have shape [k, {self.states.shape[0]}, {STATE_DIM}], "
+                f"got {lam.shape}"
+            )
+        dt = self.dt
+        later = np.flip(np.cumsum(np.flip(lam, 1), 1), 1)  # sum over t >= k of each state's
+        lx, ly, lyaw = later[..., 0], later[..., 1], later[..., 2]
+        out = np.empty((*lam.shape[:2], CONTROL_DIM))
+        out[..., 0] = dt * (self._cos * lx + self._sin * ly)
+        # x_t, y_t read the yaw before step k (k <= t), which sums omega_j over j < k
+        turn = self._v * dt * (self._cos * ly - self._sin * lx)  # [k, T]
+        after = np.flip(np.cumsum(np.flip(turn, 1), 1), 1)
+        out[..., 1] = dt * lyaw
+        out[:, :-1, 1] += dt * after[:, 1:]
+        out[..., 2:] = dt * later[..., 3:]
+        return out

@@ -2,19 +2,19 @@
 
 For a decision vector ``x`` the evaluator
 
-1. shoots both agents once: the human with :meth:`HumanModel.linearized` (a recurrent
-   predictor's decoder and state conversion in NumPy, kept for their hand-written
-   vector-Jacobian products, see
-   :mod:`hrc_envs.predict.adjoint`; other predictors under autograd), the robot through f^R under
-   autograd, and evaluates every nonlinear constraint on *detached copies* of the two
-   trajectories;
+1. shoots both agents once, each in NumPy with its hand-written vector-Jacobian product kept: the
+   human with :meth:`HumanModel.linearized` (a recurrent predictor's decoder and state conversion,
+   see :mod:`hrc_envs.predict.adjoint`; other predictors under autograd), the robot with
+   :meth:`Problem.robot_linearized` (f^R); an agent that is not optimised is shot once, and its
+   FK and features are shared by every iterate (:meth:`Trajectories.with_robot`). Every nonlinear
+   constraint is evaluated on leaf copies of the two trajectories;
 2. for the Jacobian, back-propagates all rows at once through the constraint functions to the two
    trajectories (``torch.autograd.grad(..., is_grads_batched=True)``, a plain backward for a
    one-row group: one pass per group of constraints that read the same agents, so robot-only rows
-   never traverse the human's FK graph), then through the predictor only the rows that depend on
-   the human (the human model's pullback, all rows at once), and through f^R the rows that depend
-   on the robot — again one batched pass. Rows whose gradient with respect to the human
-   trajectory is zero are left out of the predictor pass (exactly, not by tolerance).
+   never traverse the human's FK graph), then pulls the rows that depend on the human back
+   through the predictor and those that depend on the robot through f^R, all rows at once. Rows
+   whose gradient with respect to an agent's trajectory is zero are left out of its pullback
+   (exactly, not by tolerance).
 3. Linear constraints (Pepper's arm limits, robot-only) have a constant Jacobian, computed once.
 
 ipopt asks for the constraints, then the Jacobian, at the same ``x``: the forward pass (and its
@@ -139,10 +139,10 @@ class ConstraintEvaluator:
         self._lin_g0 = np.concatenate(rows_g)
 
     def _affine(self, c: Constraint) -> tuple[np.ndarray, np.ndarray]:
-        """``(J [rows, n], g(0) [rows])`` of a linear constraint, ``g(x) = g(0) + J x``: one
-        batched backward through the robot's shooting alone. Linear constraints read only the
-        robot (the human's shooting is not affine in its controls), so the predictor never runs
-        here."""
+        """``(J [rows, n], g(0) [rows])`` of a linear constraint, ``g(x) = g(0) + J x``: a
+        batched backward through the constraint to the robot states, then f^R's pullback. Linear
+        constraints read only the robot (the human's shooting is not affine in its controls), so
+        the predictor never runs here."""
         p = self.problem
         if "human" in c.agents:
             raise InvalidInputError(
@@ -151,16 +151,19 @@ class ConstraintEvaluator:
             )
         T = p.horizon
         human = torch.zeros(T, HUMAN_STATE_DIM, dtype=p.dtype)  # not read
-        xr = torch.zeros(p.n_robot, dtype=p.dtype, requires_grad=True)
-        robot = p.shoot_robot(xr.reshape(T, CONTROL_DIM) if p.n_robot else None)
+        if not p.n_robot:  # the robot is not optimised: its fixed plan, g constant
+            g = c.evaluate(p.trajectories(human, p.shoot_robot(None))).reshape(-1)
+            values = g.detach().numpy().astype(float)
+            return np.zeros((values.size, self.n)), values
+        lin = p.robot_linearized(np.zeros((T, CONTROL_DIM)))
+        robot = torch.as_tensor(lin.states, dtype=p.dtype).requires_grad_(True)
         g = c.evaluate(p.trajectories(human, robot)).reshape(-1)
+        (d_states,) = torch.autograd.grad(
+            g, robot, torch.eye(g.shape[0], dtype=g.dtype), is_grads_batched=True,
+            allow_unused=True, materialize_grads=True,
+        )  # fmt: skip
         J = np.zeros((g.shape[0], self.n))
-        if p.n_robot:
-            eye = torch.eye(g.shape[0], dtype=g.dtype)
-            (jr,) = torch.autograd.grad(
-                g, xr, eye, is_grads_batched=True, allow_unused=True, materialize_grads=True
-            )
-            J[:, p.n_human :] = jr.numpy()
+        J[:, p.n_human :] = lin.pullback(d_states.numpy()).reshape(g.shape[0], -1)
         return J, g.detach().numpy().astype(float)
 
     def _setup_structure(self) -> None:
@@ -206,11 +209,12 @@ class ConstraintEvaluator:
         if self._lin_rows.size:
             values[self._lin_rows] = self._lin_g0 + self._lin_J @ x
         if self._nonlinear:
-            pull_h = xr = h_leaf = r_leaf = None  # a leaf only for an agent being optimised
-            if p.n_robot:
-                xr = torch.as_tensor(x[p.n_human :], dtype=p.dtype).reshape(p.horizon, CONTROL_DIM)
-                xr.requires_grad_(True)
-            robot = p.shoot_robot(xr)
+            pull_h = pull_r = h_leaf = r_leaf = None  # a leaf only for an agent being optimised
+            if p.n_robot:  # f^R in NumPy, pulled back by hand (Problem.robot_linearized)
+                lin_r = p.robot_linearized(x[p.n_human :].reshape(p.horizon, CONTROL_DIM))
+                robot, pull_r = torch.as_tensor(lin_r.states, dtype=p.dtype), lin_r.pullback
+            else:
+                robot = p.shoot_robot(None)
             r_leaf = robot.detach().requires_grad_(p.n_robot > 0)
             if p.n_human:  # the predictor's pullback, not autograd (HumanModel.linearized)
                 assert p.human_model is not None
@@ -229,7 +233,7 @@ class ConstraintEvaluator:
                 g = torch.cat([c.evaluate(traj).reshape(-1) for c in members])
                 values[self._nl_rows[rows_idx]] = g.detach().numpy()
                 groups.append(g)
-            run.graph = (pull_h, xr, robot, h_leaf, r_leaf, groups)
+            run.graph = (pull_h, pull_r, h_leaf, r_leaf, groups)
         run.values = values
         self._pass = run
         self.stats.forwards += 1
@@ -246,7 +250,7 @@ class ConstraintEvaluator:
         """Per nonlinear constraint, its Jacobian over its columns ``[rows, cols]``."""
         p = self.problem
         assert run.graph is not None
-        pull_h, xr, robot, h_leaf, r_leaf, groups = run.graph
+        pull_h, pull_r, h_leaf, r_leaf, groups = run.graph
         m_nl = self._nl_rows.size
         dtype = p.dtype
         T = p.horizon
@@ -290,13 +294,13 @@ class ConstraintEvaluator:
                 jh = pull_h(dh[needed])
                 self.stats.backward_calls += 1
                 jac_h[needed] = jh.flatten(1)
-        if xr is not None:
+        if pull_r is not None:
             jac_r = torch.zeros(m_nl, p.n_robot, dtype=dtype)
             needed = dr.flatten(1).abs().amax(1) > 0
             if bool(needed.any()):
-                (jr,) = torch.autograd.grad(robot, xr, dr[needed], is_grads_batched=True)
+                jr = pull_r(dr[needed].numpy())
                 self.stats.backward_calls += 1
-                jac_r[needed] = jr.flatten(1)
+                jac_r[needed] = torch.as_tensor(jr, dtype=dtype).flatten(1)
         blocks = []
         start = 0
         for (c, block), _cols in zip(self._nonlinear, self._nl_cols, strict=True):

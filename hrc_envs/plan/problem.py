@@ -28,7 +28,13 @@ from torch import Tensor
 from hrc_envs.errors import InvalidInputError
 from hrc_envs.kinematics.human import STATE_DIM as HUMAN_DIM
 from hrc_envs.kinematics.human import HumanKinematics
-from hrc_envs.kinematics.pepper import CONTROL_DIM, STATE_DIM, PepperKinematics, rollout_dynamics
+from hrc_envs.kinematics.pepper import (
+    CONTROL_DIM,
+    STATE_DIM,
+    DynamicsLinearization,
+    PepperKinematics,
+    rollout_dynamics,
+)
 from hrc_envs.plan.constraints import ArmLimitConstraint, Constraint
 from hrc_envs.plan.human_model import HumanModel
 from hrc_envs.plan.metric import DEFAULT_EPSILON, fd_metric, fd_metric_gradient
@@ -321,6 +327,12 @@ class Problem:
         ur = xr if self.optimize_robot else self.robot_controls_fixed
         assert ur is not None
         return rollout_dynamics(self.robot_start, ur.to(self.dtype), self.dt)
+
+    def robot_linearized(self, xr: np.ndarray) -> DynamicsLinearization:
+        """The optimised robot's states for controls ``xr [T, 7]`` in NumPy, with their
+        vector-Jacobian product (what the constraint evaluator pulls the robot rows back with)."""
+        assert self.optimize_robot
+        return DynamicsLinearization(self.robot_start.double().numpy(), xr, self.dt)
 
     def trajectories(self, human: Tensor, robot: Tensor) -> Trajectories:
         """:class:`Trajectories` of given states (with this problem's kinematics)."""
