@@ -231,23 +231,18 @@ class _Increments:
         self.bounded = np.nonzero((lb > -INF) | (ub < INF))[0]
         self.lb, self.ub = lb[self.bounded], ub[self.bounded]
         # structure of the bound rows: x_i depends on z of its block, same control, steps <= t
-        rows, cols, vals = [], [], []
-        for k, i in enumerate(self.bounded):
-            b = self._block_of(int(i))
-            start, C = self.blocks[b]
-            t, c = divmod(int(i) - start, C)
-            rows.append(np.full(t + 1, k))
-            cols.append(start + np.arange(t + 1) * C + c)
-            vals.append(np.full(t + 1, self.scales[b]))
-        self.bound_rows = np.concatenate(rows) if rows else np.zeros(0, int)
-        self.bound_cols = np.concatenate(cols) if cols else np.zeros(0, int)
-        self.bound_values = np.concatenate(vals) if vals else np.zeros(0)
-
-    def _block_of(self, i: int) -> int:
-        for b in range(len(self.blocks) - 1, -1, -1):
-            if i >= self.blocks[b][0]:
-                return b
-        raise AssertionError(i)
+        starts = np.array([b[0] for b in self.blocks], dtype=int)
+        sizes = np.array([b[1] for b in self.blocks], dtype=int)
+        block = np.searchsorted(starts, self.bounded, side="right") - 1
+        t, c = np.divmod(self.bounded - starts[block], sizes[block])
+        counts = t + 1  # row k has t_k + 1 entries: steps 0 .. t_k of its control
+        self.bound_rows = np.repeat(np.arange(self.bounded.size), counts)
+        first = np.cumsum(counts) - counts
+        step = np.arange(int(counts.sum())) - np.repeat(first, counts)  # 0 .. t_k within row k
+        self.bound_cols = np.repeat(starts[block] + c, counts) + step * np.repeat(
+            sizes[block], counts
+        )
+        self.bound_values = np.repeat(np.asarray(self.scales, dtype=float)[block], counts)
 
     def to_x(self, z: np.ndarray) -> np.ndarray:
         x = self.offset.copy()
