@@ -16,11 +16,11 @@ import torch
 from hrc_envs.assets.paths import PEPPER_XML, mjcf_dir
 from hrc_envs.errors import InvalidInputError, UnknownNameError
 from hrc_envs.kinematics.pepper import (
-    DynamicsLinearization,
     ARM_JOINTS,
     BASE_JOINTS,
     CONTROL_DIM,
     STATE_DIM,
+    DynamicsLinearization,
     PepperFrames,
     PepperKinematics,
     pepper_dynamics,

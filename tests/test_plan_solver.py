@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from hrc_envs.errors import InvalidInputError
 from hrc_envs.kinematics.human import standing_state
 from hrc_envs.kinematics.pepper import PepperKinematics
 from hrc_envs.plan import (
@@ -48,6 +49,33 @@ def test_robot_goal_reach_matches_the_closed_form_optimum() -> None:
     assert np.abs(result.controls_robot[:, 1:]).max() < 2e-3
     assert result.robot[-1, 0] == pytest.approx(0.45, abs=1e-3)
     assert result.max_violation <= 1e-3
+
+
+@pytest.mark.parametrize("order", [7, 5])
+def test_mumps_orderings_find_the_same_optimum(order) -> None:  # type: ignore[no-untyped-def]
+    tight = {"tol": 1e-7, "acceptable_obj_change_tol": 1e-9, "max_iter": 500}
+    a = solve(_reach(0.5), SolverOptions(**tight))  # AMD, the default
+    b = solve(_reach(0.5), SolverOptions(mumps_pivot_order=order, **tight))
+    np.testing.assert_allclose(a.controls_robot, b.controls_robot, atol=1e-6)
+
+
+@pytest.mark.parametrize(
+    "bad",
+    [
+        {"max_iter": -1},
+        {"max_wall_time": 0.0},
+        {"tol": 0.0},
+        {"backend": "snopt"},
+        {"variables": "states"},
+        {"mumps_pivot_order": 8},
+        {"mumps_pivot_order": True},
+        {"mu_strategy": "fast"},
+    ],
+)
+def test_solver_options_reject_bad_values_with_a_clear_error(bad) -> None:  # type: ignore[no-untyped-def]
+    name = next(iter(bad))
+    with pytest.raises(InvalidInputError, match=name):
+        SolverOptions(**bad)
 
 
 def test_increments_and_controls_variables_find_the_same_optimum() -> None:

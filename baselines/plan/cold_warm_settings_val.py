@@ -7,7 +7,8 @@ used to choose settings) and each variant: a cold solve (both agents free, 'ours
 PVRED), one 50 ms step (Pepper as planned; the human as planned or as recorded), and the warm
 re-solve over the shrinking horizon from the moved plan with the human model continued
 (``HumanModel.advanced``), as ``benchmarks/planner.py`` does. Solver variants change the
-:class:`SolverOptions` of the cold solve (the L-BFGS memory also of the warm one); aggregation
+:class:`SolverOptions` of the cold solve (those of :data:`WARM_TOO`, the L-BFGS memory and
+MUMPS's ordering, also of the warm one); aggregation
 variants change the scene constraints' rows (:class:`TaskConfig.aggregation`) of both solves.
 Prints and writes per variant the iteration counts, their medians and how many hit the cap.
 """
@@ -41,7 +42,10 @@ SOLVER_VARIANTS: dict[str, dict[str, Any]] = {
     "mem30": {"hessian_memory": 30},
     "loqo": {"extra": {"mu_oracle": "loqo"}},
     "probing": {"extra": {"mu_oracle": "probing"}},
+    "amd": {"extra": {"mumps_pivot_order": 0}},  # MUMPS's AMD ordering (default 7: automatic)
 }
+WARM_TOO = {"mem6", "mem20", "mem30", "amd"}
+"""Variants whose changes apply to the warm re-solve as well (the others change the cold solve)."""
 AGGREGATION_VARIANTS: dict[str, Aggregation] = {
     "perstep": Aggregation("none"),
     "temp05": Aggregation("smooth", window=10, temperature=0.05),
@@ -54,7 +58,7 @@ def run_variant(name: str, episodes: list[Any], predictor: Any, max_iter: int) -
     cfg = (
         TaskConfig(aggregation=AGGREGATION_VARIANTS[name]) if name in AGGREGATION_VARIANTS else None
     )
-    warm_changes = {k: v for k, v in changes.items() if k == "hessian_memory"}
+    warm_changes = changes if name in WARM_TOO else {}
     cold_its: list[int] = []
     met = 0
     warm: dict[str, list[int]] = {"planned": [], "recorded": []}

@@ -106,6 +106,14 @@ class SolverOptions:
             28 re-solves after one 50 ms step (``baselines/results/plan_solver_val/``): over a
             shrinking horizon median 16.5 iterations, none at the limit, against 19 and 2 at
             the limit with the adaptive update and 1; over a receding one 23.5 against 32 and 5.
+        mumps_pivot_order: the fill-reducing ordering of MUMPS, ipopt's linear solver
+            (``mumps_pivot_order``: 0 AMD, 2 AMF, 3 SCOTCH, 4 PORD, 5 METIS, 6 QAMD, 7 automatic).
+            AMD (the default here) factors these KKT systems (dense constraint rows over the
+            triangular rows of the control bounds) faster than the automatic choice: ipopt's own
+            time per iteration 15.6 -> 13.0 ms on a validation handover, 15.8 -> 11.7 ms on a
+            robot-only one; on 14 validation handovers the iteration counts were equal wherever
+            the cold solve converged and moved both ways on the long ones (medians cold 46.5 /
+            44.5, warm 10 / 12.5 and 18 / 18, ``baselines/results/plan_solver_val/cold_warm_amd.json``).
         backend: ``"ipopt"``, ``"slsqp"`` (SciPy) or ``"auto"`` (ipopt if installed, else SLSQP).
         variables: what ipopt iterates on: ``"increments"`` (``z_t = u_t - u_{t-1}``, default:
             the objective becomes nearly ``||z||²``, so the L-BFGS Hessian starts close to the
@@ -127,6 +135,7 @@ class SolverOptions:
     warm_mu_strategy: Literal["adaptive", "monotone"] = "monotone"
     warm_mu_init: float = 1e-5
     warm_hessian_init: float = 1000.0
+    mumps_pivot_order: int = 0
     backend: Literal["ipopt", "slsqp", "auto"] = "ipopt"
     variables: Literal["increments", "controls"] = "increments"
     print_level: int = 0
@@ -141,6 +150,10 @@ class SolverOptions:
             raise InvalidInputError(f"max_iter must be an int >= 0, got {self.max_iter!r}")
         if not (isinstance(self.max_wall_time, int | float) and self.max_wall_time > 0):
             raise InvalidInputError(f"max_wall_time must be > 0 s, got {self.max_wall_time!r}")
+        if self.mumps_pivot_order not in range(8) or isinstance(self.mumps_pivot_order, bool):
+            raise InvalidInputError(
+                f"mumps_pivot_order must be an int in 0..7, got {self.mumps_pivot_order!r}"
+            )
         if self.backend not in ("ipopt", "slsqp", "auto"):
             raise InvalidInputError(f"unknown backend {self.backend!r}; valid: ipopt, slsqp, auto")
         for name in ("mu_strategy", "warm_mu_strategy"):
@@ -473,6 +486,7 @@ def _solve_ipopt(
         "acceptable_compl_inf_tol": options.constr_viol_tol,
         "acceptable_obj_change_tol": options.acceptable_obj_change_tol,
         "mu_strategy": options.mu_strategy,
+        "mumps_pivot_order": options.mumps_pivot_order,
         "print_level": options.print_level,
         "sb": "yes",
         "nlp_lower_bound_inf": -1e19,

@@ -1,0 +1,112 @@
+"""Validation-only: can the rollout MPC re-plan at 10 Hz in real time, and what does it cost?
+
+    python baselines/rollout/mpc_rate_val.py --episodes 20 --out baselines/results/rollout_val/mpc_rate.json
+
+Runs ``TrajOptController`` with :data:`~hrc_envs.controllers.trajopt.ROLLOUT_SETTINGS` changed by
+each variant on the *validation* list of ``HRC-Handover-v0`` (``episodes="val"``; the test episodes
+are never used to choose settings), with the env's ``goal`` human. The env waits for the
+controller, so a re-plan every ``k`` steps is a ``20/k`` Hz MPC in simulated time; it would run in
+real time if every re-solve (after the first, cold one, which a robot makes before it starts)
+took at most ``k · 50`` ms. Per variant: successes, failure kinds, and the re-solves' wall times
+(median, 90th percentile, max) against that period. Timings are of this machine, one thread.
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import json
+import statistics
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import gymnasium
+import numpy as np
+import torch
+
+import hrc_envs  # noqa: F401
+from hrc_envs.controllers.trajopt import ROLLOUT_SETTINGS, TrajOptController
+from hrc_envs.eval.rollout import run_episode
+
+VARIANTS: dict[str, dict[str, Any]] = {
+    "default_4hz": {},  # replan every 5 steps, 40 iterations per re-solve
+    "10hz_it10": {"replan_every": 2, "max_iter": 10},
+    "10hz_it4": {"replan_every": 2, "max_iter": 4},
+    "20hz_it2": {"replan_every": 1, "max_iter": 2},
+}
+
+
+def run_variant(name: str, episodes: list[int]) -> dict[str, Any]:
+    """Every episode of the list with one variant: successes, failures, re-solve times."""
+    settings = {**ROLLOUT_SETTINGS, **VARIANTS[name]}
+    period = settings["replan_every"] * 0.05
+    env = gymnasium.make("HRC-Handover-v0", episodes="val")
+    successes, failures, resolve_s, iterations = [], collections.Counter(), [], []
+    started = time.perf_counter()
+    try:
+        for episode in episodes:
+            ctrl = TrajOptController(**settings)
+            result = run_episode(env, ctrl, episode, env_id="HRC-Handover-v0")
+            if result.success:
+                successes.append(episode)
+            else:
+                failures[result.failure] += 1
+            later = [s for s in ctrl.solves if s.warm]
+            resolve_s.extend(s.time_s for s in later)
+            iterations.extend(s.iterations for s in later)
+    finally:
+        env.close()
+    times = np.asarray(resolve_s)
+    return {
+        "settings": settings,
+        "period_s": period,
+        "successes": successes,
+        "success_rate": len(successes) / len(episodes),
+        "failures": dict(failures),
+        "resolves": int(times.size),
+        "resolve_ms_median": 1e3 * float(np.median(times)) if times.size else None,
+        "resolve_ms_p90": 1e3 * float(np.percentile(times, 90)) if times.size else None,
+        "resolve_ms_max": 1e3 * float(times.max()) if times.size else None,
+        "resolves_within_period": float(np.mean(times <= period)) if times.size else None,
+        "resolve_iterations_median": statistics.median(iterations) if iterations else None,
+        "wall_s": time.perf_counter() - started,
+    }
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--variants", default=",".join(VARIANTS), help="comma list")
+    parser.add_argument("--first", type=int, default=0, help="first validation episode")
+    parser.add_argument("--episodes", type=int, default=20)
+    parser.add_argument("--out", type=Path, default=None)
+    args = parser.parse_args(argv)
+    names = [v for v in args.variants.split(",") if v]
+    unknown = [v for v in names if v not in VARIANTS]
+    if unknown:
+        parser.error(f"unknown variants {unknown}; valid: {', '.join(VARIANTS)}")
+    torch.set_num_threads(1)
+    episodes = list(range(args.first, args.first + args.episodes))
+    results = {}
+    for name in names:
+        results[name] = r = run_variant(name, episodes)
+        print(
+            f"{name}: success {len(r['successes'])}/{len(episodes)} {r['successes']}, "
+            f"failures {r['failures']}; {r['resolves']} re-solves, median "
+            f"{r['resolve_iterations_median']} iterations, {r['resolve_ms_median']:.0f} ms "
+            f"(p90 {r['resolve_ms_p90']:.0f}, max {r['resolve_ms_max']:.0f}) against a "
+            f"{1e3 * r['period_s']:.0f} ms period: {100 * r['resolves_within_period']:.0f}% "
+            f"within; wall {r['wall_s']:.0f} s",
+            flush=True,
+        )
+    if args.out is not None:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        command = "python baselines/rollout/mpc_rate_val.py " + " ".join(
+            sys.argv[1:] if argv is None else argv
+        )
+        args.out.write_text(json.dumps({"command": command, "results": results}, indent=1))
+
+
+if __name__ == "__main__":
+    main()
