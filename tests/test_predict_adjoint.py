@@ -69,12 +69,19 @@ def test_frames_and_pullback_equal_autograd(
     world = frames if state.heading is None else from_heading_frame(frames[None], state.heading)[0]
     torch.testing.assert_close(world, reference, rtol=0, atol=1e-12)
 
-    cotangent = torch.randn(3, T, world.shape[-1], generator=gen, dtype=torch.float64)
+    cotangent = torch.randn(5, T, world.shape[-1], generator=gen, dtype=torch.float64)
+    # rows that end early (a constraint on a window) or start late, and an all-zero row, out of
+    # order: the pullback carries only the rows still nonzero at each step
+    cotangent[1, 3:] = 0.0
+    cotangent[2, :4] = 0.0
+    cotangent[3] = 0.0
+    cotangent[4, 1:] = 0.0
     (expected,) = torch.autograd.grad(reference, u, cotangent, is_grads_batched=True)
     (d_frames,) = torch.autograd.grad(world, frames, cotangent, is_grads_batched=True)
     got = lin.pullback(d_frames.numpy())
-    assert got.shape == (3, T, model.controls_dim)
+    assert got.shape == (5, T, model.controls_dim)
     assert np.abs(expected.numpy()).max() > 1e-3  # the controls do move the frames
+    assert not got[3].any() and not got[4, 1:].any()
     np.testing.assert_allclose(got, expected.numpy(), rtol=1e-10, atol=1e-12)
 
 

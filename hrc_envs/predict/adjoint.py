@@ -85,7 +85,13 @@ class DecoderLinearization:
         """``[k, T, 129]`` cotangents of :attr:`frames` -> ``[k, T, C]`` of the controls.
 
         Row ``i`` of the result is ``cotangent[i] · d frames / d controls`` (summed over frames and
-        coordinates), for the controls as given to :func:`decode_linearized` (unpadded)."""
+        coordinates), for the controls as given to :func:`decode_linearized` (unpadded).
+
+        A row whose cotangent is zero after step ``L`` (a constraint on a window of the horizon)
+        has a zero adjoint there, so the backward recurrence carries at step ``k`` only the rows
+        with ``L >= k``: sorted by ``L``, they are a prefix of the arrays. (For the handover's
+        rows, four 0.5 s scene windows and the handover, that is 30 % fewer row-steps but only
+        8 % less time: the small products cost about the same for 2 rows as for 5.)"""
         model, w, tape = self._model, self._w, self._tape
         steps = len(tape)
         cot = np.asarray(cotangent, dtype=self.frames.dtype)
@@ -94,6 +100,10 @@ class DecoderLinearization:
                 f"cotangent must have shape [k, {steps}, {_P}], got {tuple(cot.shape)}"
             )
         rows = cot.shape[0]
+        nonzero = np.abs(cot).max(axis=2) > 0  # [k, T]
+        last = np.where(nonzero.any(1), steps - 1 - np.argmax(nonzero[:, ::-1], axis=1), -1)
+        order = np.argsort(-last, kind="stable")
+        cot, last = cot[order], last[order]
         pl = model.placement
         hidden = model.config.hidden
         layers = model.config.layers
@@ -111,19 +121,22 @@ class DecoderLinearization:
 
         def add(term: str | None, k: int, value: np.ndarray) -> None:
             if term == "u":
-                lam_u[:, k, : value.shape[1]] += value
+                lam_u[: value.shape[0], k, : value.shape[1]] += value
             elif term == "du":
-                lam_du[:, k, : value.shape[1]] += value
+                lam_du[: value.shape[0], k, : value.shape[1]] += value
 
         for k in range(steps - 1, -1, -1):
-            lam_next = cot[:, k] + lam_x  # cotangent of x_{k+1}
-            lam_d = lam_next if lam_v is None else lam_next + lam_v
+            a = int(np.count_nonzero(last >= k))  # the rows carried at this step: a prefix
+            if a == 0:
+                continue
+            lam_next = cot[:a, k] + lam_x[:a]  # cotangent of x_{k+1}
+            lam_d = lam_next if lam_v is None else lam_next + lam_v[:a]
             add(pl.output, k, lam_d)
-            lam_o = np.concatenate((lam_d, lam_g[top]), axis=1)
+            lam_o = np.concatenate((lam_d, lam_g[top][:a]), axis=1)
             lam_hu = None
             for layer in range(top, -1, -1):
                 r, z, n, h, g_n = tape[k][layer]
-                lam_hn = lam_o @ fused[layer] + lam_h[layer]
+                lam_hn = lam_o @ fused[layer] + lam_h[layer][:a]
                 lam_z = lam_hn * (h - n)
                 lam_pre_n = lam_hn * (1.0 - z) * (1.0 - n * n)
                 lam_pre_r = lam_pre_n * g_n * r * (1.0 - r)
@@ -131,12 +144,12 @@ class DecoderLinearization:
                 lam_gi = np.concatenate((lam_pre_r, lam_pre_z, lam_pre_n), axis=1)
                 lam_gh = lam_gi.copy()
                 lam_gh[:, h2:] *= r
-                lam_h[layer] = lam_hn * z
+                lam_h[layer][:a] = lam_hn * z
                 if layer == top and pl.hidden is not None:
-                    lam_hu = lam_h[layer] + lam_gh @ w_hh_top
-                lam_g[layer] = lam_gh
+                    lam_hu = lam_h[layer][:a] + lam_gh @ w_hh_top
+                lam_g[layer][:a] = lam_gh
                 if layer > 0:
-                    lam_o = np.concatenate((lam_gi, lam_g[layer - 1]), axis=1)
+                    lam_o = np.concatenate((lam_gi, lam_g[layer - 1][:a]), axis=1)
             if lam_hu is not None:
                 add(pl.hidden, k, lam_hu)
             lam_feat = lam_gi @ w_ih0
@@ -145,18 +158,21 @@ class DecoderLinearization:
             if goal_terms is not None:
                 _goal_features_pullback(goal_terms, lam_feat[:, -6:], lam_a)
             if model.velocity_input:
+                assert lam_v is not None
                 lam_a[:, 2:] += lam_feat[:, : _P - 2]
                 lam_b = lam_feat[:, _P - 2 : 2 * _P - 2]
                 add(pl.velocity, k, lam_b)
-                lam_v = lam_b
+                lam_v[:a] = lam_b
             else:
                 lam_a += lam_feat[:, :_P]
             add(pl.pose, k, lam_a)
-            lam_x = lam_a
+            lam_x[:a] = lam_a
         # du_k = u_k - u_{k-1} (u_{-1} is the state's previous control, a constant)
         lam_u += lam_du
         lam_u[:, :-1] -= lam_du[:, 1:]
-        return lam_u[:, :, : self._controls]
+        out = np.empty((rows, steps, self._controls), dtype)
+        out[order] = lam_u[:, :, : self._controls]
+        return out
 
 
 def _goal_features(pose: np.ndarray, goal: np.ndarray) -> tuple[np.ndarray, tuple[np.ndarray, ...]]:
