@@ -117,7 +117,17 @@ class DecoderLinearization:
         lam_h = [np.zeros((rows, hidden), dtype) for _ in range(layers)]
         lam_g = [np.zeros((rows, 3 * hidden), dtype) for _ in range(layers)]
         fused, w_ih0, w_hh_top = w["fused"], w["w_ih0"], w["w_hh_top"]
-        h2 = 2 * hidden
+        # the gates' derivative factors of every step at once, per layer: the cotangent of the
+        # gate pre-activations (r, z, n) is lam_hn * factors[k], that of the hidden-side ones
+        # the same times (1, 1, r); lam_h carries lam_hn * z
+        factors, hidden_side, keep = [], [], []
+        for layer in range(layers):
+            per_step = [tape[k][layer] for k in range(steps)]  # (r, z, n, h, g_n) of each step
+            r, z, n, h, g_n = (np.stack(v) for v in zip(*per_step, strict=True))
+            d_n = (1.0 - z) * (1.0 - n * n)
+            factors.append(np.stack((d_n * g_n * r * (1.0 - r), (h - n) * z * (1.0 - z), d_n), 1))
+            hidden_side.append(np.concatenate((np.ones((steps, 2 * hidden), dtype), r), 1))
+            keep.append(z)
 
         def add(term: str | None, k: int, value: np.ndarray) -> None:
             if term == "u":
@@ -135,16 +145,10 @@ class DecoderLinearization:
             lam_o = np.concatenate((lam_d, lam_g[top][:a]), axis=1)
             lam_hu = None
             for layer in range(top, -1, -1):
-                r, z, n, h, g_n = tape[k][layer]
                 lam_hn = lam_o @ fused[layer] + lam_h[layer][:a]
-                lam_z = lam_hn * (h - n)
-                lam_pre_n = lam_hn * (1.0 - z) * (1.0 - n * n)
-                lam_pre_r = lam_pre_n * g_n * r * (1.0 - r)
-                lam_pre_z = lam_z * z * (1.0 - z)
-                lam_gi = np.concatenate((lam_pre_r, lam_pre_z, lam_pre_n), axis=1)
-                lam_gh = lam_gi.copy()
-                lam_gh[:, h2:] *= r
-                lam_h[layer][:a] = lam_hn * z
+                lam_gi = (lam_hn[:, None, :] * factors[layer][k]).reshape(a, 3 * hidden)
+                lam_gh = lam_gi * hidden_side[layer][k]
+                lam_h[layer][:a] = lam_hn * keep[layer][k]
                 if layer == top and pl.hidden is not None:
                     lam_hu = lam_h[layer][:a] + lam_gh @ w_hh_top
                 lam_g[layer][:a] = lam_gh
