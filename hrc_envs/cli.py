@@ -24,6 +24,36 @@ def _render(args: argparse.Namespace) -> int:
     return 0
 
 
+def _controller_options(controller: str, pairs: list[str]) -> dict[str, object]:
+    """``KEY=VALUE`` strings as controller keyword options: values read as Python literals
+    (numbers, True/False/None, quoted strings), else kept as strings; keys checked against the
+    controller's options (a clear error, before any episode runs)."""
+    import ast
+
+    from hrc_envs.errors import InvalidInputError
+    from hrc_envs.eval.rollout import controller_options
+
+    options: dict[str, object] = {}
+    for pair in pairs:
+        key, sep, text = pair.partition("=")
+        if not sep or not key.isidentifier():
+            raise InvalidInputError(
+                f"--controller-option takes KEY=VALUE (e.g. replan_every=2), got {pair!r}"
+            )
+        try:
+            options[key] = ast.literal_eval(text)
+        except (ValueError, SyntaxError):
+            options[key] = text
+    valid = controller_options(controller)
+    unknown = sorted(set(options) - set(valid))
+    if unknown:
+        raise InvalidInputError(
+            f"controller {controller!r} has no option {', '.join(map(repr, unknown))}; valid "
+            f"options: {', '.join(valid)}"
+        )
+    return options
+
+
 def _rollout(args: argparse.Namespace) -> int:
     import json
 
@@ -36,6 +66,7 @@ def _rollout(args: argparse.Namespace) -> int:
     )
 
     env_kwargs = {"episodes": "test", "human": args.human, "forecast_every": args.forecast_every}
+    options = _controller_options(args.controller, args.controller_option)
     results = evaluate(
         args.env,
         args.controller,
@@ -43,6 +74,7 @@ def _rollout(args: argparse.Namespace) -> int:
         workers=args.workers,
         ray_address=args.ray_address,
         env_kwargs=env_kwargs,
+        controller_kwargs=options,
     )
     summary = summarize(results)
     print(format_table([summary]))
@@ -72,7 +104,7 @@ def _rollout(args: argparse.Namespace) -> int:
 
         env = gymnasium.make(args.env, render_mode="rgb_array", camera=args.camera, **env_kwargs)
         frames = []
-        controller = make_controller(args.controller)
+        controller = make_controller(args.controller, **options)
         try:
             for episode in range(min(args.video_episodes, args.episodes)):
                 # a planning controller's plan is drawn as translucent ghosts (plan_preview)
@@ -124,6 +156,14 @@ def build_parser() -> argparse.ArgumentParser:
     )
     rollout.add_argument(
         "--episodes", type=int, default=20, help="episodes 0..N-1 of the test list"
+    )
+    rollout.add_argument(
+        "--controller-option",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="a controller setting, repeatable; e.g. for trajopt replan_every=2 and max_iter=4 "
+        "(a 10 Hz MPC that re-solves in real time on a 2-core CPU)",
     )
     rollout.add_argument("--human", default="goal", help="human controller: replay, forecast, goal")
     rollout.add_argument(

@@ -305,3 +305,27 @@ def test_the_rollout_registry_builds_it_with_the_rollout_settings_and_overrides(
     assert ctrl.max_iter == 2
     assert ctrl.method == ROLLOUT_SETTINGS["method"]
     assert ctrl.replan_every == ROLLOUT_SETTINGS["replan_every"]
+
+
+def test_an_unknown_controller_option_is_refused_with_the_valid_ones():
+    from hrc_envs.errors import InvalidInputError
+    from hrc_envs.eval.rollout import controller_options, make_controller
+
+    assert {"replan_every", "max_iter", "method"} <= set(controller_options("trajopt"))
+    assert set(controller_options("scripted")) == {"standoff", "arm_gain", "heading_gain"}
+    assert "deterministic" in controller_options("ppo") and "path" not in controller_options("ppo")
+    with pytest.raises(InvalidInputError, match=r"no option 'replan_evry'.*replan_every"):
+        make_controller("trajopt", replan_evry=2)
+
+
+def test_the_rollout_cli_reads_controller_options_as_literals(capsys):
+    from hrc_envs.cli import _controller_options, main
+
+    options = _controller_options(
+        "trajopt", ["replan_every=2", "max_iter=4", "method=initial", "horizon=None"]
+    )
+    assert options == {"replan_every": 2, "max_iter": 4, "method": "initial", "horizon": None}
+    assert main(["rollout", "--controller", "trajopt", "--controller-option", "max_iter"]) == 2
+    assert "KEY=VALUE" in capsys.readouterr().err
+    assert main(["rollout", "--controller", "scripted", "--controller-option", "gain=1"]) == 2
+    assert "valid options: standoff, arm_gain, heading_gain" in capsys.readouterr().err

@@ -30,6 +30,7 @@ from hrc_envs.eval.metrics import ldlj, neg_mean_squared_jerk, sparc, travel_dis
 __all__ = [
     "CONTROLLERS",
     "EpisodeResult",
+    "controller_options",
     "evaluate",
     "format_table",
     "make_controller",
@@ -78,12 +79,48 @@ CONTROLLERS: dict[str, Callable[..., Any]] = {
 """Controller factories by name (``hrc-envs rollout --controller NAME``)."""
 
 
+def controller_options(name: str) -> tuple[str, ...]:
+    """The keyword options controller ``name`` takes (``hrc-envs rollout --controller-option``)."""
+    import inspect
+
+    from hrc_envs.controllers import ScriptedController, ZeroController
+    from hrc_envs.controllers.sb3 import SB3Controller
+    from hrc_envs.controllers.trajopt import TrajOptController
+
+    targets: dict[str, Callable[..., Any]] = {
+        "zero": ZeroController,
+        "scripted": ScriptedController,
+        "trajopt": TrajOptController,
+        "ppo": SB3Controller.pretrained,
+        "sac": SB3Controller.pretrained,
+    }
+    if name not in targets:
+        raise UnknownNameError(
+            f"unknown controller {name!r}; valid controllers: {', '.join(CONTROLLERS)}"
+        )
+    params = list(inspect.signature(targets[name]).parameters.values())
+    if name in ("ppo", "sac"):  # pretrained(algo, task, **kwargs) passes kwargs to __init__
+        params += list(inspect.signature(SB3Controller).parameters.values())
+    skip = {"self", "algo", "path"}  # the algorithm is the name; the policy is the shipped one
+    names = [p.name for p in params if p.name not in skip and p.kind is not p.VAR_KEYWORD]
+    return tuple(dict.fromkeys(names))
+
+
 def make_controller(name: str, **kwargs: Any):
-    """Build a robot controller by name (see :data:`CONTROLLERS`)."""
+    """Build a robot controller by name (see :data:`CONTROLLERS`), with keyword options
+    (:func:`controller_options`; for ``trajopt`` they change :data:`ROLLOUT_SETTINGS`)."""
     if name not in CONTROLLERS:
         raise UnknownNameError(
             f"unknown controller {name!r}; valid controllers: {', '.join(CONTROLLERS)}"
         )
+    if kwargs:
+        valid = controller_options(name)
+        unknown = sorted(set(kwargs) - set(valid))
+        if unknown:
+            raise InvalidInputError(
+                f"controller {name!r} has no option {', '.join(map(repr, unknown))}; valid "
+                f"options: {', '.join(valid)}"
+            )
     return CONTROLLERS[name](**kwargs)
 
 
