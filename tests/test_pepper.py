@@ -575,3 +575,38 @@ def test_numpy_dynamics_reject_bad_shapes() -> None:
     lin = DynamicsLinearization(np.zeros(8), np.zeros((3, 7)), 0.05)
     with pytest.raises(InvalidInputError, match="cotangent must have shape"):
         lin.pullback(np.zeros((2, 4, 8)))
+
+
+@pytest.mark.parametrize(
+    "names",
+    [("r_palm",), ("r_palm", "base", "RElbow"), None],  # None: every frame
+)
+def test_numpy_frames_and_their_pullback_equal_forward_under_autograd(names) -> None:
+    kin = PepperKinematics()
+    names = kin.frame_names if names is None else names
+    rng = np.random.default_rng(len(names))
+    T = 7
+    base = rng.standard_normal((T, 3)) * np.r_[1.0, 1.0, 3.0]  # yaw over several radians
+    arm = kin.home_arm.numpy() + 0.6 * rng.standard_normal((T, 5))
+    states = np.concatenate([base, arm], axis=1)
+    lin = kin.frames_linearized(states, names)
+    s = torch.tensor(states, requires_grad=True)
+    expected = kin.forward(s[:, :3], s[:, 3:], names).positions
+    np.testing.assert_allclose(lin.positions, expected.detach().numpy(), rtol=0, atol=1e-13)
+    cot = rng.standard_normal((3, T, len(names), 3))
+    (grad,) = torch.autograd.grad(expected, s, torch.tensor(cot), is_grads_batched=True)
+    assert np.abs(grad.numpy()[..., 3:]).max() > 1e-2 or names == ("base",)
+    np.testing.assert_allclose(lin.pullback(cot), grad.numpy(), rtol=0, atol=1e-12)
+
+
+def test_numpy_frames_reject_bad_input() -> None:
+    kin = PepperKinematics()
+    with pytest.raises(UnknownNameError, match="unknown Pepper frame 'r_hand'"):
+        kin.frames_linearized(np.zeros((2, 8)), ("r_hand",))
+    with pytest.raises(InvalidInputError, match="not a single string"):
+        kin.frames_linearized(np.zeros((2, 8)), "r_palm")
+    with pytest.raises(InvalidInputError, match="states must have shape"):
+        kin.frames_linearized(np.zeros((2, 7)), ("r_palm",))
+    lin = kin.frames_linearized(np.zeros((2, 8)), ("r_palm",))
+    with pytest.raises(InvalidInputError, match="cotangent must have shape"):
+        lin.pullback(np.zeros((1, 2, 2, 3)))

@@ -25,7 +25,7 @@ hanging, hands closed); :meth:`PepperKinematics.forward_joints` takes a full joi
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import mujoco
 import numpy as np
@@ -40,6 +40,7 @@ __all__ = [
     "CONTROL_DIM",
     "STATE_DIM",
     "DynamicsLinearization",
+    "FramesLinearization",
     "PepperFrames",
     "PepperKinematics",
     "pepper_dynamics",
@@ -447,6 +448,35 @@ class PepperKinematics:
             self._folded[key] = (moving, frames)
         return self._folded[key]
 
+    def _numpy_plan(self, names: tuple[str, ...]) -> tuple[list[tuple], list[tuple]]:
+        """:meth:`_folded_plan` (folded, float64) with NumPy constants, for
+        :class:`FramesLinearization` (cached per frame names)."""
+        key = ("numpy", names)
+        if key not in self._folded:
+            moving, frames = self._folded_plan(names, torch.zeros((), dtype=torch.float64), True)
+
+            def arr(x: Any) -> Any:
+                return x.numpy() if isinstance(x, Tensor) else x
+
+            steps = [
+                (b, anchor, arr(pos), arr(rot), [tuple(arr(v) for v in j) for j in joints])
+                for b, anchor, pos, rot, joints in moving
+            ]
+            self._folded[key] = (steps, [tuple(arr(v) for v in f) for f in frames])  # type: ignore[index]
+        return self._folded[key]  # type: ignore[index]
+
+    def frames_linearized(self, states: np.ndarray, names: Sequence[str]) -> FramesLinearization:
+        """Positions of the frames ``names`` along robot ``states [T, 8]`` (NumPy), with their
+        vector-Jacobian product (:class:`FramesLinearization`)."""
+        if isinstance(names, str):
+            raise InvalidInputError("names must be a sequence of frame names, not a single string")
+        for name in names:
+            if name not in self._frames:
+                raise UnknownNameError(
+                    f"unknown Pepper frame {name!r}; available frames: {', '.join(self.frame_names)}"
+                )
+        return FramesLinearization(self, states, names)
+
     def full_joints(self, base: Tensor, arm: Tensor) -> Tensor:
         """Full joint vector ``[..., J]``: ``base [..., 3]``, ``arm [..., 5]``, the rest at home."""
         _check_last_dim(base, 3, "base", " (x m, y m, yaw rad)")
@@ -659,4 +689,106 @@ class DynamicsLinearization:
         out[..., 1] = dt * lyaw
         out[:, :-1, 1] += dt * after[:, 1:]
         out[..., 2:] = dt * later[..., 3:]
+        return out
+
+
+class FramesLinearization:
+    """World positions of some Pepper frames along a robot trajectory, in NumPy, with their
+    vector-Jacobian product to the robot states (what the planner's evaluator pulls the rows
+    that read a Pepper frame back with, instead of autograd through :meth:`PepperKinematics.forward`).
+
+    The same chain as :meth:`PepperKinematics.forward` (the joints other than the base's and the
+    right arm's at home, folded), in float64.
+
+    Attributes:
+        names: the frames, in order.
+        positions: ``[T, F, 3]`` world positions (m).
+    """
+
+    def __init__(
+        self, kinematics: PepperKinematics, states: np.ndarray, names: Sequence[str]
+    ) -> None:
+        states = np.asarray(states, dtype=float)
+        if states.ndim != 2 or states.shape[1] != STATE_DIM:
+            raise InvalidInputError(f"states must have shape [T, {STATE_DIM}], got {states.shape}")
+        self.names = tuple(names)
+        steps, frames = kinematics._numpy_plan(self.names)
+        T = states.shape[0]
+        # q = joints - qpos0 per joint column: the state's for the base and arm, else home's
+        state_of = {c: i for i, c in enumerate(kinematics._base_cols + kinematics._arm_cols)}
+        q0 = kinematics._home - kinematics._qpos0
+        qpos0 = kinematics._qpos0
+        pos: dict[int, np.ndarray] = {}
+        rot: dict[int, np.ndarray] = {}
+        tape = []
+        for b, anchor, body_pos, body_rot, body_joints in steps:
+            if anchor < 0:
+                p = np.broadcast_to(body_pos, (T, 3)).copy()
+                r = np.broadcast_to(body_rot, (T, 3, 3)).copy()
+            else:
+                p = pos[anchor] + rot[anchor] @ body_pos
+                r = rot[anchor] @ body_rot
+            records = []
+            for col, jtype, axis, anchor_pt, perp, projector, skew in body_joints:
+                i = state_of.get(col)
+                q = states[:, i] - qpos0[col] if i is not None else np.full(T, q0[col])
+                if jtype == _SLIDE:  # the record keeps q in the place of the turn
+                    records.append((i, jtype, axis, anchor_pt, r, q, None))
+                    p = p + (r @ axis) * q[:, None]
+                else:
+                    cos, sin = np.cos(q)[:, None, None], np.sin(q)[:, None, None]
+                    turn = cos * perp + projector + sin * skew
+                    d_turn = cos * skew - sin * perp  # d turn / dq
+                    records.append((i, jtype, axis, anchor_pt, r, turn, d_turn))
+                    world_anchor = p + r @ anchor_pt
+                    r = r @ turn
+                    p = world_anchor - r @ anchor_pt
+            pos[b], rot[b] = p, r
+            tape.append((b, anchor, body_pos, body_rot, records))
+        out = np.empty((T, len(frames), 3))
+        for f, (anchor, site_pos, _site_rot) in enumerate(frames):
+            out[:, f] = site_pos if anchor < 0 else pos[anchor] + rot[anchor] @ site_pos
+        self.positions = out
+        self._tape, self._frames = tape, frames
+
+    def pullback(self, cotangent: np.ndarray) -> np.ndarray:
+        """``[k, T, F, 3]`` cotangents of :attr:`positions` -> ``[k, T, 8]`` of the states."""
+        lam = np.asarray(cotangent, dtype=float)
+        if lam.ndim != 4 or lam.shape[1:] != self.positions.shape:
+            raise InvalidInputError(
+                f"cotangent must have shape [k, {', '.join(map(str, self.positions.shape))}], "
+                f"got {lam.shape}"
+            )
+        k, T = lam.shape[:2]
+        lam_p: dict[int, np.ndarray] = {}
+        lam_r: dict[int, np.ndarray] = {}
+
+        def into(slot: int, d_p: np.ndarray, d_r: np.ndarray) -> None:
+            if slot in lam_p:
+                lam_p[slot] = lam_p[slot] + d_p
+                lam_r[slot] = lam_r[slot] + d_r
+            else:
+                lam_p[slot], lam_r[slot] = d_p, d_r
+
+        for f, (anchor, site_pos, _site_rot) in enumerate(self._frames):
+            if anchor >= 0:  # out = p + r s
+                into(anchor, lam[:, :, f].copy(), lam[:, :, f, :, None] * site_pos)
+        out = np.zeros((k, T, STATE_DIM))
+        for b, anchor, body_pos, body_rot, records in reversed(self._tape):
+            if b not in lam_p:
+                continue
+            lp, lr = lam_p.pop(b), lam_r.pop(b)
+            for i, jtype, axis, anchor_pt, r_in, turn, d_turn in reversed(records):
+                if jtype == _SLIDE:  # p' = p + (r axis) q, with q in the place of the turn
+                    if i is not None:
+                        out[:, :, i] += np.einsum("ktd,td->kt", lp, r_in @ axis)
+                    lr = lr + turn[:, None, None] * lp[..., :, None] * axis
+                else:  # r' = r turn, p' = p + r a - r' a
+                    lr_out = lr - lp[..., :, None] * anchor_pt
+                    if i is not None:
+                        lam_turn = np.swapaxes(r_in, -1, -2) @ lr_out
+                        out[:, :, i] += np.einsum("ktab,tab->kt", lam_turn, d_turn)
+                    lr = lr_out @ np.swapaxes(turn, -1, -2) + lp[..., :, None] * anchor_pt
+            if anchor >= 0:  # p = p_a + r_a body_pos, r = r_a body_rot
+                into(anchor, lp, lp[..., :, None] * body_pos + lr @ body_rot.T)
         return out

@@ -120,6 +120,7 @@ class ConstraintEvaluator:
         self._setup_structure()
         self._pass: _Pass | None = None
         self._fixed_human: Trajectories | None = None  # a human not optimised, with its features
+        self._robot_frames: tuple[str, ...] | None = None  # the Pepper frames constraints read
 
     # ------------------------------------------------------------------ setup
 
@@ -226,19 +227,37 @@ class ConstraintEvaluator:
                 if self._fixed_human is None:
                     self._fixed_human = p.trajectories(p.shoot_human(None).detach(), r_leaf)
                 traj = self._fixed_human.with_robot(r_leaf)
-            if not p.n_robot:
+            frames = f_leaf = None
+            if p.n_robot:  # the Pepper frames the constraints read: NumPy FK, pulled back by hand
+                if self._robot_frames is None:
+                    self._robot_frames = self._frames_read(traj)
+                if self._robot_frames:
+                    frames = p.robot_kinematics.frames_linearized(lin_r.states, self._robot_frames)
+                    f_leaf = torch.as_tensor(frames.positions, dtype=p.dtype).requires_grad_(True)
+                    traj.provide_robot_frames(self._robot_frames, f_leaf)
+            else:
                 r_leaf = None
             groups = []
             for rows_idx, members in self._groups:
                 g = torch.cat([c.evaluate(traj).reshape(-1) for c in members])
                 values[self._nl_rows[rows_idx]] = g.detach().numpy()
                 groups.append(g)
-            run.graph = (pull_h, pull_r, h_leaf, r_leaf, groups)
+            run.graph = (pull_h, pull_r, h_leaf, r_leaf, frames, f_leaf, groups)
         run.values = values
         self._pass = run
         self.stats.forwards += 1
         self.stats.forward_s += time.perf_counter() - started
         return run
+
+    def _frames_read(self, traj: Trajectories) -> tuple[str, ...]:
+        """The Pepper frames the nonlinear constraints read, found by evaluating them once
+        without a graph on a copy of ``traj`` that shares no features with it (constraints do
+        not declare their links)."""
+        probe = self.problem.trajectories(traj.human.detach(), traj.robot.detach())
+        with torch.no_grad():
+            for c, _block in self._nonlinear:
+                c.evaluate(probe)
+        return probe.robot_frames_computed()
 
     def values(self, x: np.ndarray) -> np.ndarray:
         """All rows ``[m]`` at ``x`` (cached: a repeated ``x`` costs nothing)."""
@@ -250,20 +269,21 @@ class ConstraintEvaluator:
         """Per nonlinear constraint, its Jacobian over its columns ``[rows, cols]``."""
         p = self.problem
         assert run.graph is not None
-        pull_h, pull_r, h_leaf, r_leaf, groups = run.graph
+        pull_h, pull_r, h_leaf, r_leaf, frames, f_leaf, groups = run.graph
         m_nl = self._nl_rows.size
         dtype = p.dtype
         T = p.horizon
         dh = torch.zeros(m_nl, T, HUMAN_STATE_DIM, dtype=dtype)
         dr = torch.zeros(m_nl, T, ROBOT_STATE_DIM, dtype=dtype)
+        df = None if f_leaf is None else torch.zeros(m_nl, *f_leaf.shape, dtype=dtype)
         last = len(self._groups) - 1
         for k, ((idx, _members), key, g) in enumerate(
             zip(self._groups, self._group_keys, groups, strict=True)
         ):
             read = [
                 (a, t)
-                for a, t in (("human", h_leaf), ("robot", r_leaf))
-                if a in key and t is not None
+                for a, t in (("human", h_leaf), ("robot", r_leaf), ("frames", f_leaf))
+                if ("robot" if a == "frames" else a) in key and t is not None
             ]
             leaves = [t for _a, t in read]
             if not leaves:  # rows of fixed agents only: constant, a zero Jacobian
@@ -285,7 +305,11 @@ class ConstraintEvaluator:
             self.stats.backward_calls += 1
             index = torch.as_tensor(idx)
             for (a, _t), grad in zip(read, grads, strict=True):
-                (dh if a == "human" else dr)[index] = grad
+                {"human": dh, "robot": dr, "frames": df}[a][index] = grad  # type: ignore[index]
+        if frames is not None and df is not None:  # the frames' rows back to the robot states
+            reads = df.flatten(1).abs().amax(1) > 0
+            if bool(reads.any()):
+                dr[reads] += torch.as_tensor(frames.pullback(df[reads].numpy()), dtype=dtype)
         jac_h = jac_r = None
         if pull_h is not None:
             jac_h = torch.zeros(m_nl, p.n_human, dtype=dtype)
@@ -405,3 +429,4 @@ class ConstraintEvaluator:
         """Forget the cached pass and fixed human (after changing the problem in place)."""
         self._pass = None
         self._fixed_human = None
+        self._robot_frames = None

@@ -87,6 +87,22 @@ class Trajectories:
         out._human_cache = self._human_cache
         return out
 
+    def robot_frames_computed(self) -> tuple[str, ...]:
+        """The Pepper frames computed (or provided) so far, in the order first asked for."""
+        return tuple(k for k in self._robot_cache if isinstance(k, str) and k != "heading")
+
+    def provide_robot_frames(self, names: tuple[str, ...], positions: Tensor) -> None:
+        """Use ``positions [..., T, F, 3]`` as the world positions of the Pepper frames ``names``
+        (computed elsewhere, e.g. by :meth:`PepperKinematics.frames_linearized` for a leaf the
+        evaluator pulls back by hand) instead of running the FK here."""
+        if positions.shape[-2:] != (len(names), 3) or positions.shape[-3] != self.steps:
+            raise InvalidInputError(
+                f"positions must have shape [..., {self.steps}, {len(names)}, 3] for {names}, "
+                f"got {tuple(positions.shape)}"
+            )
+        for i, name in enumerate(names):
+            self._robot_cache[name] = positions[..., i, :]
+
     @staticmethod
     def _cached(cache: dict[object, Tensor], key: object, make) -> Tensor:  # type: ignore[no-untyped-def]
         if key not in cache:
