@@ -5,14 +5,17 @@ For a decision vector ``x`` the evaluator
 1. shoots both agents once, each in NumPy with its hand-written vector-Jacobian product kept: the
    human with :meth:`HumanModel.linearized` (a recurrent predictor's decoder and state conversion,
    see :mod:`hrc_envs.predict.adjoint`; other predictors under autograd), the robot with
-   :meth:`Problem.robot_linearized` (f^R); an agent that is not optimised is shot once, and its
-   FK and features are shared by every iterate (:meth:`Trajectories.with_robot`). Every nonlinear
-   constraint is evaluated on leaf copies of the two trajectories;
+   :meth:`Problem.robot_linearized` (f^R), and the Pepper frames the constraints read (found
+   once per problem) with :meth:`PepperKinematics.frames_linearized`; an agent that is not
+   optimised is shot once, and its FK and features are shared by every iterate
+   (:meth:`Trajectories.with_robot`). Every nonlinear constraint is evaluated on leaf copies of
+   the two trajectories and of the Pepper frames;
 2. for the Jacobian, back-propagates all rows at once through the constraint functions to the two
    trajectories (``torch.autograd.grad(..., is_grads_batched=True)``, a plain backward for a
    one-row group: one pass per group of constraints that read the same agents, so robot-only rows
    never traverse the human's FK graph), then pulls the rows that depend on the human back
-   through the predictor and those that depend on the robot through f^R, all rows at once. Rows
+   through the predictor, and those that depend on the robot through Pepper's FK and f^R, all
+   rows at once (the human's FK and the constraint functions themselves stay under autograd). Rows
    whose gradient with respect to an agent's trajectory is zero are left out of its pullback
    (exactly, not by tolerance).
 3. Linear constraints (Pepper's arm limits, robot-only) have a constant Jacobian, computed once.
