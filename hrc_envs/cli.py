@@ -31,7 +31,7 @@ def _controller_options(controller: str, pairs: list[str]) -> dict[str, object]:
     import ast
 
     from hrc_envs.errors import InvalidInputError
-    from hrc_envs.eval.rollout import controller_options
+    from hrc_envs.eval.rollout import check_controller_options
 
     options: dict[str, object] = {}
     for pair in pairs:
@@ -44,13 +44,7 @@ def _controller_options(controller: str, pairs: list[str]) -> dict[str, object]:
             options[key] = ast.literal_eval(text)
         except (ValueError, SyntaxError):
             options[key] = text
-    valid = controller_options(controller)
-    unknown = sorted(set(options) - set(valid))
-    if unknown:
-        raise InvalidInputError(
-            f"controller {controller!r} has no option {', '.join(map(repr, unknown))}; valid "
-            f"options: {', '.join(valid)}"
-        )
+    check_controller_options(controller, options)
     return options
 
 

@@ -30,6 +30,7 @@ from hrc_envs.eval.metrics import ldlj, neg_mean_squared_jerk, sparc, travel_dis
 __all__ = [
     "CONTROLLERS",
     "EpisodeResult",
+    "check_controller_options",
     "controller_options",
     "evaluate",
     "format_table",
@@ -114,14 +115,20 @@ def make_controller(name: str, **kwargs: Any):
             f"unknown controller {name!r}; valid controllers: {', '.join(CONTROLLERS)}"
         )
     if kwargs:
-        valid = controller_options(name)
-        unknown = sorted(set(kwargs) - set(valid))
-        if unknown:
-            raise InvalidInputError(
-                f"controller {name!r} has no option {', '.join(map(repr, unknown))}; valid "
-                f"options: {', '.join(valid)}"
-            )
+        check_controller_options(name, kwargs)
     return CONTROLLERS[name](**kwargs)
+
+
+def check_controller_options(name: str, options: dict[str, Any]) -> None:
+    """Raise a clear error naming the valid options if ``options`` has a key controller ``name``
+    does not take."""
+    valid = controller_options(name)
+    unknown = sorted(set(options) - set(valid))
+    if unknown:
+        raise InvalidInputError(
+            f"controller {name!r} has no option {', '.join(map(repr, unknown))}; valid "
+            f"options: {', '.join(valid)}"
+        )
 
 
 @dataclass(frozen=True)
