@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import shlex
 import sys
 from pathlib import Path
 
@@ -84,7 +85,7 @@ def _rollout(args: argparse.Namespace) -> int:
         out = Path(args.out)
         out.parent.mkdir(parents=True, exist_ok=True)
         payload = {
-            "command": "hrc-envs " + " ".join(sys.argv[1:]),
+            "command": "hrc-envs " + shlex.join(args.argv),
             "summary": summary,
             "episodes": results_to_json(results),
         }
@@ -184,7 +185,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    words = list(sys.argv[1:] if argv is None else argv)
+    args = build_parser().parse_args(words)
+    args.argv = words  # the command line the result records say made them
     try:
         return int(args.func(args) or 0)
     except HrcEnvsError as error:

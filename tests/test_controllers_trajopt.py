@@ -329,3 +329,17 @@ def test_the_rollout_cli_reads_controller_options_as_literals(capsys):
     assert "KEY=VALUE" in capsys.readouterr().err
     assert main(["rollout", "--controller", "scripted", "--controller-option", "gain=1"]) == 2
     assert "valid options: standoff, arm_gain, heading_gain" in capsys.readouterr().err
+
+
+def test_a_rollout_runs_with_a_controller_option_from_the_command_line(tmp_path, capsys):
+    import json
+
+    from hrc_envs.cli import main
+
+    out = tmp_path / "run.json"
+    argv = ["rollout", "--controller", "scripted", "--controller-option", "standoff=0.6"]
+    assert main([*argv, "--episodes", "1", "--forecast-every", "0", "--out", str(out)]) == 0
+    record = json.loads(out.read_text())
+    assert "--controller-option standoff=0.6" in record["command"]
+    assert record["summary"]["episodes"] == 1
+    assert "| scripted | 1 |" in capsys.readouterr().out
