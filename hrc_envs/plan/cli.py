@@ -4,7 +4,7 @@
 
     hrc-envs plan handover --episodes 100 --out baselines/results/plan --predictor pvred
     hrc-envs plan avoidance --episodes 76 --out baselines/results/plan
-    hrc-envs plan goal --predictors zerovel basic residual pvred --episodes 50
+    hrc-envs plan goal --predictors zerovel pvred --episodes 50
     hrc-envs plan sweep --alphas 1 3 10 30 100
     hrc-envs plan pick_handover --configurations human joint
 
@@ -445,8 +445,10 @@ def add_plan_commands(subparsers: Any) -> argparse.ArgumentParser:
         )  # fmt: skip
         if name in ("goal", "collision"):
             p.add_argument(
-                "--predictors", nargs="+", default=["zerovel", "basic", "residual", "pvred"],
-                help="predictors to compare (names, untrained-<arch> or checkpoint paths)",
+                "--predictors", nargs="+", default=["zerovel", "pvred"],
+                help="predictors to compare: zerovel, an architecture with shipped weights "
+                "(pvred; basic and residual once trained with hrc-envs predict train), "
+                "untrained-<arch>, or checkpoint paths (default: zerovel pvred)",
             )  # fmt: skip
         else:
             p.add_argument(
