@@ -13,27 +13,15 @@ from __future__ import annotations
 import argparse
 import shlex
 import sys
-import time
-from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 import torch
-from machine_info import describe, write_json
+from machine_info import best_ms, describe, write_json
 
 from hrc_envs.episodes import load_episodes
 from hrc_envs.plan import HumanModel, handover_task, planning_predictor
 from hrc_envs.predict import load_pretrained
-
-
-def _best_ms(fn: Callable[[], object], repeats: int) -> float:
-    fn()
-    times = []
-    for _ in range(repeats):
-        started = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - started)
-    return 1e3 * min(times)
 
 
 def main() -> None:
@@ -81,8 +69,8 @@ def main() -> None:
             return grad
 
         error = float((by_hand() - autograd()).abs().max() / autograd().abs().max())
-        t_hand = _best_ms(by_hand, args.repeats)
-        t_auto = _best_ms(autograd, args.repeats)
+        t_hand = best_ms(by_hand, args.repeats)
+        t_auto = best_ms(autograd, args.repeats)
         out["models"][name] = {
             "by_hand_ms": t_hand, "autograd_ms": t_auto, "speed_up": t_auto / t_hand,
             "relative_difference": error,

@@ -10,10 +10,24 @@ import importlib
 import json
 import os
 import platform
+import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 LIBRARIES = ("torch", "mujoco", "gymnasium", "numpy")
+
+
+def best_ms(fn: Callable[[], object], repeats: int) -> float:
+    """The fastest of ``repeats`` calls of ``fn`` after one warm-up call (ms): on a shared machine
+    the minimum is the cost, the rest is other processes."""
+    fn()  # warm-up
+    times = []
+    for _ in range(repeats):
+        started = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - started)
+    return 1e3 * min(times)
 
 
 def cpu_model() -> str:

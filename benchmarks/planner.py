@@ -40,14 +40,13 @@ import os
 import shlex
 import statistics
 import sys
-import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import torch
-from machine_info import describe, write_json
+from machine_info import best_ms, describe, write_json
 
 from hrc_envs.plan import (
     Aggregation,
@@ -70,18 +69,6 @@ THESIS_MS = {  # value, gradient (ms), thesis 5.6.3
     "joint collision": (4.2, 9.12),
 }
 THESIS_MS_PER_ITERATION = 2000.0 / 100.0
-
-
-def _best_ms(fn: Callable[[], object], repeats: int) -> float:
-    """The fastest of ``repeats`` calls (ms): on a shared machine the minimum is the cost, the
-    rest is other processes."""
-    fn()  # warm-up
-    times = []
-    for _ in range(repeats):
-        started = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - started)
-    return 1e3 * min(times)
 
 
 def _predictor(spec: str):  # type: ignore[no-untyped-def]
@@ -223,9 +210,9 @@ def main() -> None:
         cot[0, :, :3] = 1.0
         pullback(cot)
 
-    t_fwd = _best_ms(forward, args.repeats)
-    t_fb = _best_ms(forward_backward, args.repeats)
-    t_fp = _best_ms(forward_pullback, args.repeats)
+    t_fwd = best_ms(forward, args.repeats)
+    t_fb = best_ms(forward_backward, args.repeats)
+    t_fp = best_ms(forward_pullback, args.repeats)
     out["rollout_ms"] = {
         "horizon": hm.horizon, "controls": hm.controls_dim,
         "forward": t_fwd, "forward_backward": t_fb, "forward_pullback": t_fp,
@@ -257,8 +244,8 @@ def main() -> None:
         problem = task.problem([c])
         ev = problem.evaluator
         fresh = _fresh_x(problem, rng)
-        t_v = _best_ms(lambda ev=ev, fresh=fresh: ev.values(fresh()), args.repeats)
-        t_j = _best_ms(lambda ev=ev, fresh=fresh: _values_jacobian(ev, fresh()), args.repeats)
+        t_v = best_ms(lambda ev=ev, fresh=fresh: ev.values(fresh()), args.repeats)
+        t_j = best_ms(lambda ev=ev, fresh=fresh: _values_jacobian(ev, fresh()), args.repeats)
         t_j -= t_v
         ref = THESIS_MS.get(label)
         ref_s = f"{ref[0]:.2f} + {ref[1]:.2f}" if ref else "-"
@@ -278,10 +265,10 @@ def main() -> None:
         problem = t.problem(t.select("human", "robot", "joint"))
         ev = problem.evaluator
         fresh = _fresh_x(problem, rng)
-        t_fb_now = _best_ms(forward_backward, args.repeats)
-        t_fp_now = _best_ms(forward_pullback, args.repeats)
-        t_ours = _best_ms(lambda ev=ev, fresh=fresh: _values_jacobian(ev, fresh()), args.repeats)
-        t_thesis = _best_ms(
+        t_fb_now = best_ms(forward_backward, args.repeats)
+        t_fp_now = best_ms(forward_pullback, args.repeats)
+        t_ours = best_ms(lambda ev=ev, fresh=fresh: _values_jacobian(ev, fresh()), args.repeats)
+        t_thesis = best_ms(
             lambda ev=ev, fresh=fresh: ev.jacobian_one_backward_per_row(fresh()),
             max(3, args.repeats // 5),
         )

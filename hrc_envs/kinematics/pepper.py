@@ -270,6 +270,7 @@ class PepperKinematics:
         self._plans: dict[tuple[str, ...], list[int]] = {}
         self._cache: dict[tuple[torch.dtype, torch.device], tuple] = {}
         self._folded: dict[tuple[tuple[str, ...], torch.dtype, torch.device, bool], tuple] = {}
+        self._numpy_plans: dict[tuple[str, ...], tuple[list[tuple], list[tuple]]] = {}
 
         # Limits, from the joint ranges and the velocity actuators' control ranges.
         arm_cols = [self.joint_names.index(n) for n in ARM_JOINTS]
@@ -451,8 +452,7 @@ class PepperKinematics:
     def _numpy_plan(self, names: tuple[str, ...]) -> tuple[list[tuple], list[tuple]]:
         """:meth:`_folded_plan` (folded, float64) with NumPy constants, for
         :class:`FramesLinearization` (cached per frame names)."""
-        key = ("numpy", names)
-        if key not in self._folded:
+        if names not in self._numpy_plans:
             moving, frames = self._folded_plan(names, torch.zeros((), dtype=torch.float64), True)
 
             def arr(x: Any) -> Any:
@@ -462,8 +462,8 @@ class PepperKinematics:
                 (b, anchor, arr(pos), arr(rot), [tuple(arr(v) for v in j) for j in joints])
                 for b, anchor, pos, rot, joints in moving
             ]
-            self._folded[key] = (steps, [tuple(arr(v) for v in f) for f in frames])  # type: ignore[index]
-        return self._folded[key]  # type: ignore[index]
+            self._numpy_plans[names] = (steps, [tuple(arr(v) for v in f) for f in frames])
+        return self._numpy_plans[names]
 
     def frames_linearized(self, states: np.ndarray, names: Sequence[str]) -> FramesLinearization:
         """Positions of the frames ``names`` along robot ``states [T, 8]`` (NumPy), with their

@@ -3,9 +3,9 @@
 :class:`Trajectories` holds the human states ``[..., T, 66]`` and the robot states ``[..., T, 8]``
 (step ``t`` is the state at time ``(t + 1)·dt``: the initial states are not repeated) and computes,
 on first use and once, what the constraints need: the human's joint positions and palms (FK), its
-heading, the robot's frames (Pepper FK) and heading. :meth:`Trajectories.with_robot` pairs the same
-human, and its computed features, with another robot trajectory. Leading batch dimensions are allowed, so the
-sampling baseline scores 100 candidate futures with the same constraint code.
+heading, the robot's frames (Pepper FK) and heading. :meth:`Trajectories.with_robot` pairs the
+same human, and its computed features, with another robot trajectory. Leading batch dimensions are
+allowed, so the sampling baseline scores 100 candidate futures with the same constraint code.
 """
 
 from __future__ import annotations
@@ -89,7 +89,7 @@ class Trajectories:
 
     def robot_frames_computed(self) -> tuple[str, ...]:
         """The Pepper frames computed (or provided) so far, in the order first asked for."""
-        return tuple(k for k in self._robot_cache if isinstance(k, str) and k != "heading")
+        return tuple(k[1] for k in self._robot_cache if isinstance(k, tuple) and k[0] == "frame")
 
     def provide_robot_frames(self, names: tuple[str, ...], positions: Tensor) -> None:
         """Use ``positions [..., T, F, 3]`` as the world positions of the Pepper frames ``names``
@@ -101,7 +101,7 @@ class Trajectories:
                 f"got {tuple(positions.shape)}"
             )
         for i, name in enumerate(names):
-            self._robot_cache[name] = positions[..., i, :]
+            self._robot_cache["frame", name] = positions[..., i, :]
 
     @staticmethod
     def _cached(cache: dict[object, Tensor], key: object, make) -> Tensor:  # type: ignore[no-untyped-def]
@@ -153,7 +153,7 @@ class Trajectories:
         """``[..., T, 3]`` world position (m) of a Pepper frame (FK, cached per name)."""
         return self._cached(
             self._robot_cache,
-            name,
+            ("frame", name),
             lambda: self.robot_kinematics.forward(
                 self.robot[..., :3], self.robot[..., 3:], (name,)
             ).positions[..., 0, :],
