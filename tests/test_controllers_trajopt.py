@@ -170,6 +170,30 @@ def test_predict_then_plan_with_a_goal_conditioned_predictor_and_a_clearance(env
     assert [s.warm for s in ctrl.solves] == [False] + [True] * (len(ctrl.solves) - 1)
 
 
+def test_arm_clearance_adds_the_arm_constraints_around_the_predicted_human(env):
+    from hrc_envs.plan.constraints import ArmHumanConstraint, ArmSceneConstraint
+    from hrc_envs.scene import FurnitureSDF
+
+    ctrl = controller(method="initial", predictor=goal_predictor(), arm_clearance=0.03)
+    actions = run(env, ctrl)
+    assert np.all(np.isfinite(actions))
+    problem = ctrl._plan_problem
+    scene = [c for c in problem.constraints if isinstance(c, ArmSceneConstraint)]
+    human = [c for c in problem.constraints if isinstance(c, ArmHumanConstraint)]
+    assert len(scene) == 1 and len(human) == 1
+    assert scene[0].margin == human[0].margin == 0.03
+    assert isinstance(scene[0].sdf, FurnitureSDF) and scene[0].sdf.layout == env.episode.layout
+    # the plan's rows include them: their values are finite and the solve used them
+    values = problem.constraint_values(ctrl._plan.warm_start.x)
+    assert values.shape == (problem.m,) and np.all(np.isfinite(values))
+    without = controller(method="initial", predictor=goal_predictor())
+    run(env, without)
+    assert not any(
+        isinstance(c, ArmSceneConstraint | ArmHumanConstraint)
+        for c in without._plan_problem.constraints
+    )
+
+
 def test_bad_arguments_name_what_is_valid():
     with pytest.raises(UnknownNameError, match="ours"):
         TrajOptController("our")
@@ -181,6 +205,8 @@ def test_bad_arguments_name_what_is_valid():
         TrajOptController(time_limit=-1.0)
     with pytest.raises(InvalidInputError, match="clearance"):
         TrajOptController(clearance=0.0)
+    with pytest.raises(InvalidInputError, match="arm_clearance"):
+        TrajOptController(arm_clearance=-0.01)
     with pytest.raises(InvalidInputError, match="predictor"):
         TrajOptController(predictor=3)
     with pytest.raises(InvalidInputError, match="info\\['task'\\]"):

@@ -271,6 +271,61 @@ def test_driving_into_the_table_terminates_with_a_scene_collision():
     assert terminated and info["failure"] == "scene_collision"
     assert info["reward_collision"] == -env.rewards.collision
     assert any(other == "table" for _, other in info["safety"].scene_collisions)
+    assert info["failure_contacts"] == [f"{a}-{b}" for a, b in info["safety"].scene_collisions]
+
+
+def test_failure_contacts_leave_out_the_allowed_hand_to_hand_contact():
+    from hrc_envs.envs.safety import SafetyReport
+
+    report = SafetyReport(
+        -0.01, np.zeros((2, 3)), ("r_wrist", "rWrist"),
+        (("r_wrist", "rWrist"), ("r_wrist", "rElbow")), (), (), 0.0, 0.0, 0.0, False,
+    )  # fmt: skip
+    start = np.concatenate([[0.2, 1.0, -math.pi / 2], PepperKinematics().home_arm.numpy()])
+    handover = HandoverEnv(
+        human="replay", episode_list=[static_episode("handover", reaching_human(), start)]
+    )
+    avoidance = AvoidanceEnv(
+        human="replay",
+        episode_list=[
+            static_episode(
+                "avoidance", reaching_human(), start, obj=None,
+                robot_goal=np.array([0.55, 1.3]), human_goal=human_palm(reaching_human()),
+            )
+        ],
+    )  # fmt: skip
+    assert handover._safety_failure(report) == "human_contact"
+    assert handover._failure_contacts("human_contact", report) == ["r_wrist-rElbow"]
+    assert avoidance._failure_contacts("human_contact", report) == [
+        "r_wrist-rWrist",
+        "r_wrist-rElbow",
+    ]
+    only_hands = report._replace(human_contacts=(("r_gripper", "lWrist"),))
+    assert handover._safety_failure(only_hands) is None
+    assert handover._failure_contacts("timeout", report) == []
+
+
+def test_a_rollout_names_the_bodies_that_touched_when_it_failed():
+    from hrc_envs.eval.rollout import format_table, run_episode, summarize
+
+    class Forward:
+        name = "forward"
+
+        def reset(self, seed, info):
+            pass
+
+        def act(self, observation, info):
+            return np.array([1.0, 0, 0, 0, 0, 0, 0, 0])
+
+    human = reaching_human(x=-1.2)
+    start = np.concatenate([[0.2, 1.0, -math.pi / 2], PepperKinematics().home_arm.numpy()])
+    env = HandoverEnv(human="replay", episode_list=[static_episode("handover", human, start)])
+    result = run_episode(env, Forward(), 0, env_id="HRC-Handover-v0")
+    assert result.failure == "scene_collision" and result.failure_contacts
+    assert all(pair.endswith("-table") for pair in result.failure_contacts)
+    summary = summarize([result])
+    assert summary["failure_contacts"] == {pair: 1 for pair in result.failure_contacts}
+    assert f"(touching: {result.failure_contacts[0]} 1" in format_table([summary])
 
 
 def test_avoidance_success_when_both_reach_their_goals():

@@ -13,7 +13,9 @@ import torch
 from hrc_envs.errors import InvalidInputError
 from hrc_envs.plan import (
     Aggregation,
+    ArmHumanConstraint,
     ArmLimitConstraint,
+    ArmSceneConstraint,
     GoalConstraint,
     HandoverConstraint,
     JointCollisionConstraint,
@@ -102,6 +104,70 @@ def test_joint_goal_jacobian_matches_finite_differences(task) -> None:  # type: 
 def test_handover_jacobian_matches_finite_differences(task) -> None:  # type: ignore[no-untyped-def]
     _check(task, HandoverConstraint())
     _check(task, HandoverConstraint(time="any"))
+
+
+@pytest.mark.parametrize("kind", ["none", "smooth"])
+def test_arm_scene_jacobian_matches_finite_differences(task, kind) -> None:  # type: ignore[no-untyped-def]
+    from hrc_envs.scene import FurnitureSDF
+
+    agg = Aggregation(kind, window=3, temperature=0.02)  # type: ignore[arg-type]
+    _check(task, ArmSceneConstraint(FurnitureSDF(task.episode.layout), aggregation=agg))
+
+
+@pytest.mark.parametrize("optimize_human", [True, False])
+def test_arm_human_jacobian_matches_finite_differences(task, optimize_human) -> None:  # type: ignore[no-untyped-def]
+    agg = Aggregation("none")
+    _check(task, ArmHumanConstraint(aggregation=agg), optimize_human=optimize_human)
+    _check(task, ArmHumanConstraint(), optimize_human=optimize_human)
+
+
+def test_arm_clearances_are_the_distances_of_the_spheres(task) -> None:  # type: ignore[no-untyped-def]
+    from hrc_envs.plan import Trajectories
+    from hrc_envs.scene import FurnitureSDF
+
+    problem = task.problem([], optimize_human=False, optimize_robot=False)
+    traj = problem.shoot(np.zeros(0))
+    sdf = FurnitureSDF(task.episode.layout)
+    scene = ArmSceneConstraint(sdf, spheres=(("r_palm", 0.05),), margin=0.0)
+    palm = traj.robot_frame("r_palm")
+    torch.testing.assert_close(scene.clearance(traj)[..., 0], sdf(palm) - 0.05)
+    # Pepper's palm 0.3 m from the human's pelvis, perpendicular to the pelvis-torso segment
+    # (the nearest point of that capsule's axis is the pelvis) and 0.6 m beyond the torso joint
+    # along the segment (the nearest point is the torso joint)
+    joints = traj.human_positions()
+    pelvis, torso = joints[..., 1, :], joints[..., 2, :]
+    axis = torso - pelvis
+    side = torch.linalg.cross(axis, torch.tensor([1.0, 0.0, 0.0], dtype=axis.dtype).expand_as(axis))
+    side = side / side.norm(dim=-1, keepdim=True)
+    unit = axis / axis.norm(dim=-1, keepdim=True)
+    for palm, distance in ((pelvis + 0.3 * side, 0.3), (torso + 0.6 * unit, 0.6)):
+        moved = Trajectories(traj.human, traj.robot, task.human_kinematics, task.robot_kinematics)
+        moved.provide_robot_frames(("r_palm",), palm.unsqueeze(-2))
+        near = ArmHumanConstraint(spheres=(("r_palm", 0.05),), capsules=(("pelvis", "torso", 0.1),))
+        gap = near.clearance(moved)[..., 0, 0]
+        torch.testing.assert_close(gap, torch.full_like(gap, distance - 0.15))
+        torch.testing.assert_close(near.per_step(moved), 0.02 - gap)
+
+
+@pytest.mark.parametrize(
+    ("make", "match"),
+    [
+        (lambda sdf: ArmSceneConstraint(sdf, spheres=(("r_hand", 0.05),)), "unknown Pepper frame"),
+        (lambda sdf: ArmSceneConstraint(sdf, spheres=()), "at least one"),
+        (lambda sdf: ArmSceneConstraint(sdf, margin=-0.1), "margin"),
+        (lambda sdf: ArmSceneConstraint(None), "FurnitureSDF"),  # type: ignore[arg-type]
+        (
+            lambda sdf: ArmHumanConstraint(capsules=(("pelvis", "belly", 0.1),)),
+            "unknown human joint",
+        ),
+        (lambda sdf: ArmHumanConstraint(spheres=(("r_palm", -1.0),)), "radius"),
+    ],
+)
+def test_arm_constraints_refuse_bad_arguments(make, match) -> None:  # type: ignore[no-untyped-def]
+    from hrc_envs.scene import FurnitureSDF
+
+    with pytest.raises(InvalidInputError, match=match):
+        make(FurnitureSDF())
 
 
 def test_arm_limits_are_linear_and_match_finite_differences(task) -> None:  # type: ignore[no-untyped-def]

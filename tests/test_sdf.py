@@ -10,7 +10,15 @@ import pytest
 import torch
 
 from hrc_envs.errors import InvalidInputError, UnknownNameError
-from hrc_envs.scene import LAYOUTS, Footprint, SceneSDF, footprints, kitchen_mjcf
+from hrc_envs.scene import (
+    KITCHEN,
+    LAYOUTS,
+    Footprint,
+    FurnitureSDF,
+    SceneSDF,
+    footprints,
+    kitchen_mjcf,
+)
 
 PROBE_RADIUS = 1e-3
 BOX = Footprint("box", (1.0, 2.0), (0.5, 0.25), 0.3)
@@ -220,3 +228,98 @@ def test_points_must_have_two_coordinates():
         sdf(torch.zeros(4, 3))
     with pytest.raises(InvalidInputError):
         sdf(torch.tensor(1.0))
+
+
+# ---------------------------------------------------------------------- FurnitureSDF (3-D)
+
+
+def random_points_3d(n: int, seed: int) -> torch.Tensor:
+    rng = np.random.default_rng(seed)
+    lo, hi = np.array([-2.0, -2.5, 0.02]), np.array([2.0, 2.5, 1.9])
+    return torch.from_numpy(rng.uniform(lo, hi, size=(n, 3)))
+
+
+def sphere_probe_scene(layout: str) -> tuple[mujoco.MjModel, mujoco.MjData, int, list[int]]:
+    """The kitchen with a small sphere on a mocap body."""
+    spec = mujoco.MjSpec.from_string(kitchen_mjcf(layout))
+    probe = spec.worldbody.add_body(name="probe", mocap=True)
+    probe.add_geom(
+        name="probe", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[PROBE_RADIUS, 0, 0],
+        contype=0, conaffinity=0,
+    )  # fmt: skip
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    static = [g for g in range(model.ngeom) if model.geom_contype[g] == 1]
+    return model, data, model.geom("probe").id, static
+
+
+@pytest.mark.parametrize("layout", LAYOUTS)
+def test_furniture_distance_equals_mujoco_distance_to_the_furniture_geoms(layout):
+    model, data, probe, static = sphere_probe_scene(layout)
+    sdf = FurnitureSDF(layout)
+    assert set(sdf.names) == {model.geom(g).name for g in static}
+    # points near the furniture: around the table and in front of the shelves and chairs
+    rng = np.random.default_rng(5)
+    near = [f.footprint() for f in KITCHEN.furniture(layout)]
+    points = []
+    for fp in near:
+        for _ in range(40):
+            local = rng.uniform(-1, 1, 2) * (np.array(fp.half_extents_xy) + 0.3)
+            xy = np.array(fp.centre_xy) + rotate(tuple(local), fp.yaw)
+            points.append([*xy, rng.uniform(0.02, 1.9)])
+    points = torch.tensor(points, dtype=torch.float64)
+    values = sdf(points)
+    keep = values > 1e-2
+    assert keep.sum() > 100 and (values < 0.1).sum() > 20
+    for point, value in zip(points[keep].tolist(), values[keep].tolist(), strict=True):
+        data.mocap_pos[0] = point
+        mujoco.mj_kinematics(model, data)
+        nearest = min(mujoco.mj_geomDistance(model, data, probe, g, 10.0, None) for g in static)
+        assert nearest + PROBE_RADIUS == pytest.approx(value, abs=1e-3), (layout, point)
+
+
+def test_furniture_sign_inside_boxes_and_under_the_table():
+    sdf = FurnitureSDF("apart")
+    table = next(f for f in KITCHEN.furniture("apart") if f.name == "table")
+    top = next(b for b in table.boxes if b.name == "table_top")
+    cx, cy = table.to_world(top.centre[:2])
+    points = torch.tensor(
+        [
+            [cx, cy, top.centre[2]],  # in the middle of the table top
+            [cx, cy, top.centre[2] - top.half_size[2] - 0.2],  # 0.2 m under it, between the legs
+            [cx, cy, top.top + 0.3],  # 0.3 m above it
+        ],
+        dtype=torch.float64,
+    )
+    values = sdf(points)
+    assert values[0] == pytest.approx(-top.half_size[2])
+    assert values[1] > 0.15  # under the top, clear of the legs
+    assert values[2] == pytest.approx(0.3)
+    # the same points seen by the floor SDF are all inside the table's footprint
+    assert (SceneSDF("apart")(points[:, :2]) < 0).all()
+
+
+def test_furniture_gradcheck_and_shapes():
+    sdf = FurnitureSDF("together")
+    points = random_points_3d(64, seed=6)
+    values = sdf.distances(points)
+    two_smallest = values.topk(2, dim=-1, largest=False).values
+    points = (
+        points[(two_smallest[:, 1] - two_smallest[:, 0] > 1e-3) & (values.amin(-1).abs() > 1e-3)]
+        .clone()
+        .requires_grad_(True)
+    )
+    assert len(points) > 30
+    assert torch.autograd.gradcheck(sdf, (points,), eps=1e-7, atol=1e-5)
+    assert sdf(torch.zeros(3, 4, 3)).shape == (3, 4)
+    assert sdf(torch.zeros(5, 3, dtype=torch.float32)).dtype == torch.float32
+    assert sdf.distances(np.zeros((2, 3))).shape == (2, len(sdf.names))
+
+
+def test_furniture_sdf_rejects_bad_points_and_layouts():
+    sdf = FurnitureSDF()
+    with pytest.raises(InvalidInputError, match=r"\[\.\.\., 3\]"):
+        sdf(torch.zeros(4, 2))
+    with pytest.raises(UnknownNameError) as error:
+        FurnitureSDF("kitchen_party")
+    assert all(repr(name) in str(error.value) for name in LAYOUTS)

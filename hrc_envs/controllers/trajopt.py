@@ -122,6 +122,13 @@ class PlanPreview:
     dt: float
 
 
+@functools.lru_cache(maxsize=4)
+def _furniture_sdf(layout: str) -> Any:
+    from hrc_envs.scene import FurnitureSDF
+
+    return FurnitureSDF(layout)
+
+
 @functools.lru_cache(maxsize=1)
 def _zero_velocity() -> MotionPredictor:
     from hrc_envs.predict import build_predictor
@@ -241,8 +248,12 @@ class TrajOptController:
             transfer distance).
         clearance: keep the two bases at least this far apart (m) at every planned step (the
             joint-collision constraint of the avoidance task, added to the handover), or None.
-        robot_radius: Pepper's base radius (m) in the planner's scene-collision constraint (its
-            arm reaches beyond the base: a larger radius keeps the arm off the furniture).
+        robot_radius: Pepper's base radius (m) in the planner's scene-collision constraint.
+        arm_clearance: keep Pepper's arms (spheres on the elbows, wrists and palms) this far (m)
+            from the furniture (:class:`~hrc_envs.plan.constraints.ArmSceneConstraint`) and from
+            the predicted human's body, its hands excepted
+            (:class:`~hrc_envs.plan.constraints.ArmHumanConstraint`), at every planned step; or
+            None (the thesis's constraints only: the arms are not modelled).
         predictor: the planning predictor: None (the shipped controllable ``pvred``), a shipped
             predictor's name (``"goal_pvred"``: the goal-conditioned model the env's ``goal``
             human runs, given the env's current human goal, held over the plan) or a
@@ -272,6 +283,7 @@ class TrajOptController:
         handover_distance: float | None = None,
         clearance: float | None = None,
         robot_radius: float = 0.3,
+        arm_clearance: float | None = None,
         predictor: MotionPredictor | str | None = None,
         warm_start: bool = True,
         seed: int = 0,
@@ -311,6 +323,13 @@ class TrajOptController:
         )
         check_number(robot_radius, "robot_radius", "a positive distance in m")
         check_number(clearance, "clearance", "None or a positive distance in m", optional=True)
+        check_number(
+            arm_clearance,
+            "arm_clearance",
+            "None or a distance >= 0 in m",
+            at_least=True,
+            optional=True,
+        )
         if predictor is not None and not isinstance(predictor, MotionPredictor | str):
             raise InvalidInputError(
                 f"predictor must be None (the shipped pvred), a shipped predictor's name "
@@ -331,6 +350,7 @@ class TrajOptController:
         self.handover_distance = handover_distance
         self.clearance = None if clearance is None else float(clearance)
         self.robot_radius = float(robot_radius)
+        self.arm_clearance = None if arm_clearance is None else float(arm_clearance)
         self.warm_start = bool(warm_start)
         self.seed = int(seed)
         self.threads = threads
@@ -494,7 +514,11 @@ class TrajOptController:
         return WarmStart(problem.join(human, robot))
 
     def _solve(self, state: dict[str, Any], horizon: int) -> tuple[Any, Any, bool]:
-        from hrc_envs.plan.constraints import JointCollisionConstraint
+        from hrc_envs.plan.constraints import (
+            ArmHumanConstraint,
+            ArmSceneConstraint,
+            JointCollisionConstraint,
+        )
         from hrc_envs.plan.methods import MethodConfig, run_method
         from hrc_envs.plan.problem import Weights
         from hrc_envs.plan.solver import SolverOptions, solve
@@ -513,14 +537,30 @@ class TrajOptController:
                 "the planning predictor is goal-conditioned but info['task'] has no human_goal"
             )
         task = task_from_state(state, predictor, config, goal=goal)
+        added: dict[str, list[Any]] = {"robot": [], "joint": []}
         if self.clearance is not None and not any(
             isinstance(c, JointCollisionConstraint) for c in task.constraints["joint"]
         ):
+            added["joint"].append(
+                JointCollisionConstraint(self.clearance, aggregation=config.aggregation)
+            )
+        if self.arm_clearance is not None:
+            added["robot"].append(
+                ArmSceneConstraint(
+                    _furniture_sdf(str(state["layout"])),
+                    margin=self.arm_clearance,
+                    aggregation=config.aggregation,
+                )
+            )
+            added["joint"].append(
+                ArmHumanConstraint(margin=self.arm_clearance, aggregation=config.aggregation)
+            )
+        if any(added.values()):
             from dataclasses import replace
 
-            joint = JointCollisionConstraint(self.clearance, aggregation=config.aggregation)
             constraints = dict(task.constraints)
-            constraints["joint"] = (*constraints["joint"], joint)
+            for role, extra in added.items():
+                constraints[role] = (*constraints.get(role, ()), *extra)
             task = replace(task, constraints=constraints)
         first = self._plan is None
         iterations = self.first_max_iter if first and self.first_max_iter else self.max_iter

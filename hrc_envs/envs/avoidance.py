@@ -94,7 +94,8 @@ class AvoidanceEnv(HRCEnv):
     ## Episode End
 
     Terminates on success, a scene collision or a human contact; truncates at ``horizon`` (40).
-    ``info["failure"]``: ``"scene_collision"``, ``"human_contact"``, ``"timeout"`` or None.
+    ``info["failure"]``: ``"scene_collision"``, ``"human_contact"``, ``"timeout"`` or None;
+    ``info["failure_contacts"]``: the bodies that made it (``"robot body-other body"``).
 
     ## Arguments
 

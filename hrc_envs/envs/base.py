@@ -665,6 +665,7 @@ class HRCEnv(gym.Env[np.ndarray | dict[str, np.ndarray], np.ndarray]):
         }
         info["is_success"] = bool(success)
         info["failure"] = failure
+        info["failure_contacts"] = self._failure_contacts(failure, report)
         info["safety"] = report
         info["object_holder"] = self.world.holder
         info.update(self._task_metrics())
@@ -709,28 +710,36 @@ class HRCEnv(gym.Env[np.ndarray | dict[str, np.ndarray], np.ndarray]):
             **self._task_extra(),
         }
 
-    def _human_violation(self, report: SafetyReport) -> bool:
-        """Whether the report has a human contact that counts (hand-to-hand allowed in handovers)."""
-        for robot_body, human_body in report.human_contacts:
-            if (
+    def _human_violations(self, report: SafetyReport) -> tuple[tuple[str, str], ...]:
+        """The report's human contacts that count (hand-to-hand is allowed in handovers)."""
+        return tuple(
+            (robot_body, human_body)
+            for robot_body, human_body in report.human_contacts
+            if not (
                 self.ALLOW_HAND_CONTACT
                 and robot_body in ("r_wrist", "r_gripper")
-                and human_body
-                in (
-                    "rWrist",
-                    "lWrist",
-                )
-            ):
-                continue
-            return True
-        return False
+                and human_body in ("rWrist", "lWrist")
+            )
+        )
 
     def _safety_failure(self, report: SafetyReport) -> str | None:
         if report.scene_collisions:
             return "scene_collision"
-        if self._human_violation(report):
+        if self._human_violations(report):
             return "human_contact"
         return None
+
+    def _failure_contacts(self, failure: str | None, report: SafetyReport | None) -> list[str]:
+        """``"robot body-other body"`` of the contacts that made ``failure`` (else empty)."""
+        if report is None:
+            return []
+        if failure == "scene_collision":
+            pairs = report.scene_collisions
+        elif failure == "human_contact":
+            pairs = self._human_violations(report)
+        else:
+            return []
+        return [f"{robot_body}-{other}" for robot_body, other in pairs]
 
     def _facing(self, cos_limit: float) -> tuple[bool, float]:
         """(both face each other within the limit, mean of the two cosines)."""

@@ -140,8 +140,9 @@ class HandoverEnv(HRCEnv):
 
     ## Info
 
-    ``reward_<term>``, ``is_success``, ``failure``, ``safety`` (SafetyReport), ``object_holder``,
-    ``palm_distance`` (m), ``facing`` (bool), ``task`` (the planner's structured state: human
+    ``reward_<term>``, ``is_success``, ``failure``, ``failure_contacts`` (the bodies that made a
+    collision or contact failure, ``"robot body-other body"``), ``safety`` (SafetyReport),
+    ``object_holder``, ``palm_distance`` (m), ``facing`` (bool), ``task`` (the planner's structured state: human
     history [20, 66] so far, robot state and velocity, goals, layout, SDF-ready ``footprints``,
     episode index, ``dt``, ``human_controls_dim`` C: with ``human="optimized"`` the planner gives
     the human its controls through ``env.unwrapped.set_human_controls(u [k, C])``, one row per

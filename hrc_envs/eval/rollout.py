@@ -133,7 +133,12 @@ def check_controller_options(name: str, options: dict[str, Any]) -> None:
 
 @dataclass(frozen=True)
 class EpisodeResult:
-    """What one episode scored (SI units; distances in m, times in s, angles in rad)."""
+    """What one episode scored (SI units; distances in m, times in s, angles in rad).
+
+    ``failure_contacts`` names the bodies that made a ``human_contact`` or ``scene_collision``
+    failure, ``"robot body-other body"`` (e.g. ``"r_wrist-table"``; the env's
+    ``info["failure_contacts"]`` at the step it ended).
+    """
 
     env_id: str
     controller: str
@@ -155,6 +160,7 @@ class EpisodeResult:
     forecast_angle_error: float
     controller_ms_per_step: float
     controller_stats: dict[str, Any] = field(default_factory=dict)
+    failure_contacts: tuple[str, ...] = ()
     frames: list[np.ndarray] = field(default_factory=list, repr=False, compare=False)
 
 
@@ -295,6 +301,7 @@ def run_episode(
         forecast_angle_error=f_angle,
         controller_ms_per_step=1e3 * think / max(steps, 1),
         controller_stats=_controller_stats(controller),
+        failure_contacts=tuple(info.get("failure_contacts") or ()),
         frames=frames,
     )
 
@@ -396,6 +403,7 @@ def summarize(results: Sequence[EpisodeResult]) -> dict[str, Any]:
         return float(values.mean()) if values.size else math.nan
 
     failures = Counter(r.failure or "none" for r in results if not r.success)
+    contacts = Counter(pair for r in results if not r.success for pair in r.failure_contacts)
     planner = _planner_summary(results)
     return {
         "env_id": results[0].env_id,
@@ -416,6 +424,7 @@ def summarize(results: Sequence[EpisodeResult]) -> dict[str, Any]:
         "forecast_angle_error_rad": mean("forecast_angle_error"),
         "controller_ms_per_step": mean("controller_ms_per_step"),
         "failures": dict(failures),
+        "failure_contacts": dict(contacts.most_common()),
         **({"planner": planner} if planner else {}),
     }
 
@@ -477,7 +486,9 @@ def format_table(summaries: Sequence[dict[str, Any]]) -> str:
     lines = [head, rule, *rows, ""]
     for s in summaries:
         breakdown = ", ".join(f"{k}: {v}" for k, v in sorted(s["failures"].items())) or "none"
-        lines.append(f"failures of {s['controller']} on {s['env_id']}: {breakdown}")
+        touching = ", ".join(f"{k} {v}" for k, v in s.get("failure_contacts", {}).items())
+        bodies = f" (touching: {touching})" if touching else ""
+        lines.append(f"failures of {s['controller']} on {s['env_id']}: {breakdown}{bodies}")
     return "\n".join(lines)
 
 

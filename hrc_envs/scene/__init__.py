@@ -1,4 +1,4 @@
-"""The MoGaze kitchen as data, and the views built from it: MJCF and a 2-D signed distance field.
+"""The MoGaze kitchen as data, and the views built from it: MJCF and signed distance fields.
 
 :mod:`hrc_envs.scene.kitchen` holds the one description (dimensions, poses, chair layouts, items);
 :mod:`hrc_envs.scene.mjcf` turns it into MJCF, :mod:`hrc_envs.scene.sdf` into the planner's SDF, and
@@ -29,7 +29,7 @@ from hrc_envs.scene.kitchen import (
     footprints,
     surfaces,
 )
-from hrc_envs.scene.sdf import SceneSDF, box_sdf
+from hrc_envs.scene.sdf import FurnitureSDF, SceneSDF, box_sdf
 
 if TYPE_CHECKING:
     from hrc_envs.scene.mjcf import (
@@ -65,6 +65,7 @@ __all__ = [
     "Box",
     "Footprint",
     "Furniture",
+    "FurnitureSDF",
     "Item",
     "Kitchen",
     "LocalSurface",

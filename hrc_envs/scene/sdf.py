@@ -1,12 +1,16 @@
-"""2-D signed distance field of the kitchen's obstacle footprints (thesis Fig. 4.4), in torch.
+"""Signed distance fields of the kitchen's obstacles, in torch: on the floor and in space.
 
-The obstacles are the floor footprints of the table, both shelves and both chairs
-(:func:`hrc_envs.scene.kitchen.footprints`), rotated rectangles. :class:`SceneSDF` gives the exact
-Euclidean signed distance to their union: positive outside, negative inside, zero on the boundary,
-in metres. It is batched (``[..., 2] -> [...]``) and differentiable; the gradient is finite
-everywhere (on edges, at corners, inside) and has unit norm almost everywhere.
+:class:`SceneSDF` (thesis Fig. 4.4) is 2-D: the floor footprints of the table, both shelves and
+both chairs (:func:`hrc_envs.scene.kitchen.footprints`), rotated rectangles, for the bases of the
+human and the robot. :class:`FurnitureSDF` is 3-D: the boxes the furniture is built of (the
+table top and legs, the shelves' sides, back and boards, the chairs' seats, backs and legs,
+exactly the geoms of the MJCF scene), for points that move in space, such as Pepper's hand. Both
+give the exact Euclidean signed distance to the union: positive outside, negative inside, zero on
+the boundary, in metres. They are batched (``[..., 2]`` or ``[..., 3] -> [...]``) and
+differentiable; the gradient is finite everywhere (on edges, at corners, inside) and has unit norm
+almost everywhere.
 
-The planner keeps its own safety margin: ``sdf(xy) >= margin``.
+The planner keeps its own safety margin: ``sdf(p) >= margin``.
 """
 
 from __future__ import annotations
@@ -20,7 +24,7 @@ from hrc_envs.errors import InvalidInputError
 from hrc_envs.scene import kitchen as _kitchen
 from hrc_envs.scene.kitchen import Footprint
 
-__all__ = ["SceneSDF", "box_sdf"]
+__all__ = ["FurnitureSDF", "SceneSDF", "box_sdf"]
 
 
 def box_sdf(
@@ -29,22 +33,23 @@ def box_sdf(
     half_extents: torch.Tensor,
     yaw: torch.Tensor,
 ) -> torch.Tensor:
-    """Exact signed distance from points to rotated rectangles.
+    """Exact signed distance from points to rectangles (2-D) or boxes (3-D) turned about z.
 
     Args:
-        xy: points, shape ``[..., 2]``, m.
-        centre: rectangle centres, shape ``[B, 2]``, m.
-        half_extents: half sizes along each rectangle's own axes, shape ``[B, 2]``, m (> 0).
-        yaw: angle of each rectangle's x axis from the world's +x, shape ``[B]``, rad.
+        xy: points, shape ``[..., D]`` with ``D`` 2 (floor) or 3 (space), m.
+        centre: rectangle or box centres, shape ``[B, D]``, m.
+        half_extents: half sizes along each one's own axes, shape ``[B, D]``, m (> 0).
+        yaw: angle of each one's x axis from the world's +x (about the vertical), ``[B]``, rad.
 
     Returns:
         Signed distances, shape ``[..., B]``, m (negative inside).
     """
     cos, sin = torch.cos(yaw), torch.sin(yaw)
-    delta = xy.unsqueeze(-2) - centre  # [..., B, 2]
+    delta = xy.unsqueeze(-2) - centre  # [..., B, D]
     local_x = cos * delta[..., 0] + sin * delta[..., 1]
     local_y = -sin * delta[..., 0] + cos * delta[..., 1]
-    q = torch.stack((local_x, local_y), dim=-1).abs() - half_extents  # [..., B, 2]
+    local = torch.stack((local_x, local_y, *delta[..., 2:].unbind(-1)), dim=-1)
+    q = local.abs() - half_extents  # [..., B, D]
     outside_sq = q.clamp(min=0.0).square().sum(dim=-1)
     # sqrt has an infinite derivative at 0 (on the boundary and inside); route those points through
     # a constant so that the gradient stays finite while the value stays exact.
@@ -157,3 +162,73 @@ class SceneSDF(torch.nn.Module):
     def extra_repr(self) -> str:
         layout = f"layout={self.layout!r}, " if self.layout is not None else ""
         return f"{layout}footprints={list(self.names)}"
+
+
+class FurnitureSDF(torch.nn.Module):
+    """Signed distance (m) from points in space to the union of the kitchen's furniture boxes.
+
+    The boxes are those of :meth:`hrc_envs.scene.kitchen.Kitchen.furniture` (the MJCF scene's
+    static geoms): a point under the table top between its legs is outside, one inside a shelf
+    board is inside.
+
+    Args:
+        layout: chair layout.
+
+    Example::
+
+        sdf = FurnitureSDF("apart")
+        d = sdf(torch.tensor([[0.0, 0.0, 1.0]]))  # 1 m above the floor over the table: 0.25 m
+
+    Raises:
+        UnknownNameError: unknown ``layout`` (the message lists the valid ones).
+    """
+
+    centres: torch.Tensor
+    half_extents: torch.Tensor
+    yaws: torch.Tensor
+
+    def __init__(self, layout: str = "apart"):
+        super().__init__()
+        self.layout = _kitchen.check_layout(layout)
+        names, centres, halves, yaws = [], [], [], []
+        for furniture in _kitchen.KITCHEN.furniture(self.layout):
+            for box in furniture.boxes:
+                names.append(box.name)
+                centres.append((*furniture.to_world(box.centre[:2]), box.centre[2]))
+                halves.append(box.half_size)
+                yaws.append(furniture.pose.yaw + box.yaw)
+        self.names: tuple[str, ...] = tuple(names)
+        self.register_buffer("centres", torch.tensor(centres, dtype=torch.float64))
+        self.register_buffer("half_extents", torch.tensor(halves, dtype=torch.float64))
+        self.register_buffer("yaws", torch.tensor(yaws, dtype=torch.float64))
+
+    def distances(self, points: torch.Tensor | np.ndarray | Sequence[float]) -> torch.Tensor:
+        """Signed distance to each box, shape ``[..., n_boxes]`` (order: ``names``), m.
+
+        ``points``: shape ``[..., 3]`` (x, y, z in m); the result has their dtype and device.
+        """
+        if not isinstance(points, torch.Tensor):
+            points = torch.as_tensor(
+                np.asarray(points, dtype=np.float64), device=self.centres.device
+            )
+        if not points.is_floating_point():
+            points = points.to(torch.get_default_dtype())
+        if points.ndim == 0 or points.shape[-1] != 3:
+            raise InvalidInputError(
+                f"FurnitureSDF expects points of shape [..., 3] (x, y, z in m); got "
+                f"{tuple(points.shape)}"
+            )
+        return box_sdf(
+            points, self.centres.to(points), self.half_extents.to(points), self.yaws.to(points)
+        )
+
+    def forward(self, points: torch.Tensor | np.ndarray | Sequence[float]) -> torch.Tensor:
+        """Signed distance to the union of the boxes, shape ``[...]``, m."""
+        return self.distances(points).amin(dim=-1)
+
+    def nearest(self, points: torch.Tensor | np.ndarray | Sequence[float]) -> torch.Tensor:
+        """Index (into ``names``) of the box with the smallest signed distance, ``[...]``."""
+        return self.distances(points).argmin(dim=-1)
+
+    def extra_repr(self) -> str:
+        return f"layout={self.layout!r}, boxes={len(self.names)}"

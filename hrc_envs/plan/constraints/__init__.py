@@ -2,6 +2,12 @@
 
 from __future__ import annotations
 
+from hrc_envs.plan.constraints.arm import (
+    ARM_SPHERES,
+    BODY_CAPSULES,
+    ArmHumanConstraint,
+    ArmSceneConstraint,
+)
 from hrc_envs.plan.constraints.base import (
     Constraint,
     StepConstraint,
@@ -23,10 +29,14 @@ from hrc_envs.plan.constraints.limits import ArmLimitConstraint
 from hrc_envs.plan.constraints.scene import DEFAULT_RADII, SceneCollisionConstraint
 
 __all__ = [
+    "ARM_SPHERES",
+    "BODY_CAPSULES",
     "DEFAULT_FACING_WEIGHT",
     "DEFAULT_HANDOVER_DISTANCE",
     "DEFAULT_RADII",
+    "ArmHumanConstraint",
     "ArmLimitConstraint",
+    "ArmSceneConstraint",
     "Constraint",
     "GoalConstraint",
     "HandoverConstraint",

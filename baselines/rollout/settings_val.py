@@ -1,14 +1,24 @@
-"""Validation-only: can the rollout MPC re-plan at 10 Hz in real time, and what does it cost?
+"""Validation-only: the rollout MPC's settings, changed one variant at a time.
 
-    python baselines/rollout/mpc_rate_val.py --episodes 20 --out baselines/results/rollout_val/mpc_rate.json
+    python baselines/rollout/settings_val.py --variants default_4hz,arm_2cm --episodes 20 --out OUT.json
 
 Runs ``TrajOptController`` with :data:`~hrc_envs.controllers.trajopt.ROLLOUT_SETTINGS` changed by
-each variant on the *validation* list of ``HRC-Handover-v0`` (``episodes="val"``; the test episodes
-are never used to choose settings), with the env's ``goal`` human. The env waits for the
-controller, so a re-plan every ``k`` steps is a ``20/k`` Hz MPC in simulated time; it would run in
-real time if every re-solve (after the first, cold one, which a robot makes before it starts)
-took at most ``k · 50`` ms. Per variant: successes, failure kinds, and the re-solves' wall times
-(median, 90th percentile, max) against that period. Timings are of this machine, one thread.
+each variant (:data:`VARIANTS`) on the *validation* list of ``HRC-Handover-v0``
+(``episodes="val"``; the test episodes are never used to choose settings), with the env's ``goal``
+human. Per variant: successes, failure kinds and the bodies that touched, and the re-solves' wall
+times (median, 90th percentile, max) against the re-planning period.
+
+Two questions it was written for:
+
+- can the MPC re-plan at 10 Hz in real time? The env waits for the controller, so a re-plan every
+  ``k`` steps is a ``20/k`` Hz MPC in simulated time; it would run in real time if every re-solve
+  (after the first, cold one, which a robot makes before it starts) took at most ``k · 50`` ms
+  (the ``*hz*`` variants; this script was ``mpc_rate_val.py`` then);
+- do the arm-clearance constraints (``arm_clearance``: Pepper's elbow, wrist and palm kept off
+  the furniture and the predicted human's trunk) remove the failures where the arm touches
+  (the ``arm_*`` variants)?
+
+Timings are of this machine, one thread.
 """
 
 from __future__ import annotations
@@ -35,6 +45,9 @@ VARIANTS: dict[str, dict[str, Any]] = {
     "10hz_it10": {"replan_every": 2, "max_iter": 10},
     "10hz_it4": {"replan_every": 2, "max_iter": 4},
     "20hz_it2": {"replan_every": 1, "max_iter": 2},
+    "arm_0cm": {"arm_clearance": 0.0},
+    "arm_2cm": {"arm_clearance": 0.02},
+    "arm_5cm": {"arm_clearance": 0.05},
 }
 
 
@@ -44,6 +57,7 @@ def run_variant(name: str, episodes: list[int]) -> dict[str, Any]:
     period = settings["replan_every"] * 0.05
     env = gymnasium.make("HRC-Handover-v0", episodes="val")
     successes, failures, resolve_s, iterations = [], collections.Counter(), [], []
+    touching: collections.Counter[str] = collections.Counter()
     started = time.perf_counter()
     try:
         for episode in episodes:
@@ -53,6 +67,7 @@ def run_variant(name: str, episodes: list[int]) -> dict[str, Any]:
                 successes.append(episode)
             else:
                 failures[result.failure] += 1
+                touching.update(result.failure_contacts)
             later = [s for s in ctrl.solves if s.warm]
             resolve_s.extend(s.time_s for s in later)
             iterations.extend(s.iterations for s in later)
@@ -65,6 +80,7 @@ def run_variant(name: str, episodes: list[int]) -> dict[str, Any]:
         "successes": successes,
         "success_rate": len(successes) / len(episodes),
         "failures": dict(failures),
+        "failure_contacts": dict(touching.most_common()),
         "resolves": int(times.size),
         "resolve_ms_median": 1e3 * float(np.median(times)) if times.size else None,
         "resolve_ms_p90": 1e3 * float(np.percentile(times, 90)) if times.size else None,
@@ -93,7 +109,7 @@ def main(argv: list[str] | None = None) -> None:
         results[name] = r = run_variant(name, episodes)
         print(
             f"{name}: success {len(r['successes'])}/{len(episodes)} {r['successes']}, "
-            f"failures {r['failures']}; {r['resolves']} re-solves, median "
+            f"failures {r['failures']} {r['failure_contacts']}; {r['resolves']} re-solves, median "
             f"{r['resolve_iterations_median']} iterations, {r['resolve_ms_median']:.0f} ms "
             f"(p90 {r['resolve_ms_p90']:.0f}, max {r['resolve_ms_max']:.0f}) against a "
             f"{1e3 * r['period_s']:.0f} ms period: {100 * r['resolves_within_period']:.0f}% "
@@ -102,7 +118,7 @@ def main(argv: list[str] | None = None) -> None:
         )
     if args.out is not None:
         args.out.parent.mkdir(parents=True, exist_ok=True)
-        command = "python baselines/rollout/mpc_rate_val.py " + " ".join(
+        command = "python baselines/rollout/settings_val.py " + " ".join(
             sys.argv[1:] if argv is None else argv
         )
         args.out.write_text(json.dumps({"command": command, "results": results}, indent=1))
