@@ -60,6 +60,7 @@ ROLLOUT_SETTINGS: dict[str, Any] = {
     "replan_every": 5,
     "end_margin": 4,
     "clearance": 0.5,
+    "arm_clearance": 0.02,
     "max_iter": 40,
     "first_max_iter": 80,
     "time_limit": 120.0,
@@ -67,9 +68,11 @@ ROLLOUT_SETTINGS: dict[str, Any] = {
 """The settings of ``hrc-envs rollout --controller trajopt`` (chosen on validation episodes
 0-8 of ``HRC-Handover-v0``, see ``baselines/results/rollout/handover.md``): predict, then plan
 against the goal-conditioned model the env's ``goal`` human runs, re-planned every 5 steps, the
-handover planned 4 steps before the episode ends, bases kept 0.5 m apart. On those episodes the
-co-optimisation (``ours``) timed out more often: it moves the predicted human towards the robot
-(cheap human controls), which the env's human, given no controls, does not do."""
+handover planned 4 steps before the episode ends, bases kept 0.5 m apart, Pepper's arms kept 2 cm
+off the furniture and the predicted human's body (chosen on validation episodes 0-19,
+``baselines/results/rollout_val/README.md``). On those episodes the co-optimisation (``ours``)
+timed out more often: it moves the predicted human towards the robot (cheap human controls),
+which the env's human, given no controls, does not do."""
 
 
 @dataclass(frozen=True)
