@@ -44,12 +44,19 @@ def box_sdf(
     Returns:
         Signed distances, shape ``[..., B]``, m (negative inside).
     """
+    return _box_distance(xy.unsqueeze(-2) - centre, half_extents, yaw)
+
+
+def _box_distance(
+    delta: torch.Tensor, half_extents: torch.Tensor, yaw: torch.Tensor
+) -> torch.Tensor:
+    """Signed distance for ``delta [..., D]`` (point minus box centre, world axes) to boxes of
+    ``half_extents [..., D]`` turned by ``yaw [...]``, all broadcast together: ``[...]``."""
     cos, sin = torch.cos(yaw), torch.sin(yaw)
-    delta = xy.unsqueeze(-2) - centre  # [..., B, D]
     local_x = cos * delta[..., 0] + sin * delta[..., 1]
     local_y = -sin * delta[..., 0] + cos * delta[..., 1]
     local = torch.stack((local_x, local_y, *delta[..., 2:].unbind(-1)), dim=-1)
-    q = local.abs() - half_extents  # [..., B, D]
+    q = local.abs() - half_extents  # [..., D]
     outside_sq = q.clamp(min=0.0).square().sum(dim=-1)
     # sqrt has an infinite derivative at 0 (on the boundary and inside); route those points through
     # a constant so that the gradient stays finite while the value stays exact.
@@ -207,6 +214,12 @@ class FurnitureSDF(torch.nn.Module):
 
         ``points``: shape ``[..., 3]`` (x, y, z in m); the result has their dtype and device.
         """
+        points = self._check(points)
+        return box_sdf(
+            points, self.centres.to(points), self.half_extents.to(points), self.yaws.to(points)
+        )
+
+    def _check(self, points: torch.Tensor | np.ndarray | Sequence[float]) -> torch.Tensor:
         if not isinstance(points, torch.Tensor):
             points = torch.as_tensor(
                 np.asarray(points, dtype=np.float64), device=self.centres.device
@@ -218,13 +231,24 @@ class FurnitureSDF(torch.nn.Module):
                 f"FurnitureSDF expects points of shape [..., 3] (x, y, z in m); got "
                 f"{tuple(points.shape)}"
             )
-        return box_sdf(
-            points, self.centres.to(points), self.half_extents.to(points), self.yaws.to(points)
-        )
+        return points
 
     def forward(self, points: torch.Tensor | np.ndarray | Sequence[float]) -> torch.Tensor:
-        """Signed distance to the union of the boxes, shape ``[...]``, m."""
-        return self.distances(points).amin(dim=-1)
+        """Signed distance to the union of the boxes, shape ``[...]``, m.
+
+        The nearest box is found without a graph and only its distance is computed again with
+        one: the same value and gradient as the minimum over all boxes (whose gradient is the
+        nearest box's), with a graph as many times smaller as there are boxes (31) for the planner's
+        Jacobians.
+        """
+        points = self._check(points)
+        with torch.no_grad():
+            nearest = self.nearest(points)
+        return _box_distance(
+            points - self.centres.to(points)[nearest],
+            self.half_extents.to(points)[nearest],
+            self.yaws.to(points)[nearest],
+        )
 
     def nearest(self, points: torch.Tensor | np.ndarray | Sequence[float]) -> torch.Tensor:
         """Index (into ``names``) of the box with the smallest signed distance, ``[...]``."""

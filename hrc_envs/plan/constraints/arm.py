@@ -205,15 +205,34 @@ class ArmHumanConstraint(StepConstraint):
 
     def clearance(self, traj: Trajectories) -> Tensor:
         """``[..., T, S, C]`` distance (m) between each arm sphere's and each capsule's surface."""
+        return self._clearance(traj, slice(None), slice(None))
+
+    def _clearance(
+        self, traj: Trajectories, spheres: Tensor | slice, capsules: Tensor | slice
+    ) -> Tensor:
+        """:meth:`clearance` of the given spheres and capsules: all pairs for slices, else the
+        pairs ``(spheres[..., t], capsules[..., t])`` at each step (index tensors ``[..., T]``)."""
         dtype = traj.robot.dtype
-        centres = _sphere_centres(traj, self.spheres).unsqueeze(-2)  # [..., T, S, 1, 3]
+        centres = _sphere_centres(traj, self.spheres)  # [..., T, S, 3]
         joints = traj.human_positions()
-        a = joints[..., self._ends[0], :].unsqueeze(-3)  # [..., T, 1, C, 3]
-        b = joints[..., self._ends[1], :].unsqueeze(-3)
-        radii = torch.tensor([r for _, r in self.spheres], dtype=dtype)[:, None] + torch.tensor(
-            [r for _, _, r in self.capsules], dtype=dtype
-        )
-        return _point_segment_distance(centres, a, b) - radii
+        a, b = joints[..., self._ends[0], :], joints[..., self._ends[1], :]  # [..., T, C, 3]
+        r_s = torch.tensor([r for _, r in self.spheres], dtype=dtype)
+        r_c = torch.tensor([r for _, _, r in self.capsules], dtype=dtype)
+        if isinstance(spheres, slice):
+            gap = _point_segment_distance(centres.unsqueeze(-2), a.unsqueeze(-3), b.unsqueeze(-3))
+            return gap - r_s[:, None] - r_c
+
+        def pick(v: Tensor, index: Tensor) -> Tensor:
+            index = index.expand(v.shape[:-2])[..., None, None].expand(*v.shape[:-2], 1, 3)
+            return v.gather(-2, index)[..., 0, :]
+
+        gap = _point_segment_distance(pick(centres, spheres), pick(a, capsules), pick(b, capsules))
+        return gap - r_s[spheres] - r_c[capsules]
 
     def per_step(self, traj: Trajectories) -> Tensor:
-        return (self.margin - self.clearance(traj)).flatten(-2).amax(dim=-1)
+        # the closest pair of each step; only its distance enters the rows (the same value and
+        # gradient as the max over all pairs, and the backward pass runs through one pair per
+        # step). Not under no_grad: the features the trajectories cache must keep their graph.
+        closest = self.clearance(traj).detach().flatten(-2).argmin(dim=-1)
+        count = len(self.capsules)
+        return self.margin - self._clearance(traj, closest // count, closest % count)
