@@ -46,6 +46,8 @@ end). The left arm stays at its home pose, but the base carries it."""
 
 BODY_CAPSULES: tuple[tuple[str, str, float], ...] = (
     ("base", "pelvis", 0.09),
+    ("base", "lHip", 0.08),
+    ("base", "rHip", 0.08),
     ("pelvis", "torso", 0.10),
     ("torso", "neck", 0.11),
     ("torso", "linnerShoulder", 0.06),
@@ -59,8 +61,8 @@ BODY_CAPSULES: tuple[tuple[str, str, float], ...] = (
     ("lHip", "lKnee", 0.065),
     ("rHip", "rKnee", 0.065),
 )
-"""(joint, joint, radius m) of the human's capsules the arms keep clear of: the avatar's trunk,
-shoulders, upper arms, forearms and thighs (the radii of its collision capsules)."""
+"""(joint, joint, radius m) of the human's capsules the arms keep clear of: the avatar's trunk and
+hips, shoulders, upper arms, forearms and thighs (the radii of its collision capsules)."""
 
 
 @functools.lru_cache(maxsize=1)
