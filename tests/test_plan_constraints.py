@@ -149,6 +149,29 @@ def test_arm_clearances_are_the_distances_of_the_spheres(task) -> None:  # type:
         torch.testing.assert_close(near.per_step(moved), 0.02 - gap)
 
 
+def test_arm_constraints_take_batches_of_trajectories(task) -> None:  # type: ignore[no-untyped-def]
+    # the sampling baseline scores a batch of human futures against one robot plan
+    from hrc_envs.plan import Trajectories
+    from hrc_envs.scene import FurnitureSDF
+
+    problem = task.problem([], optimize_human=False, optimize_robot=False)
+    traj = problem.shoot(np.zeros(0))
+    shifted = traj.human.clone()
+    shifted[..., :2] += 0.3
+    humans = torch.stack([traj.human, shifted])
+    kin_h, kin_r = task.human_kinematics, task.robot_kinematics
+    scene = ArmSceneConstraint(FurnitureSDF(task.episode.layout))
+    for robot in (traj.robot, torch.stack([traj.robot, traj.robot])):
+        batch = Trajectories(humans, robot, kin_h, kin_r)
+        # the scene rows read the robot only: they are batched when the robot is
+        for c in (ArmHumanConstraint(), *((scene,) if robot.ndim == 3 else ())):
+            rows = c.evaluate(batch)
+            assert rows.shape == (2, c.rows(T))
+            for i in range(2):
+                one = Trajectories(humans[i], traj.robot, kin_h, kin_r)
+                torch.testing.assert_close(rows[i], c.evaluate(one))
+
+
 @pytest.mark.parametrize(
     ("make", "match"),
     [

@@ -81,19 +81,20 @@ def test_sign_agrees_with_point_in_footprint(layout):
     assert ((values <= 0) == inside).all()
 
 
-def probe_scene(layout: str) -> tuple[mujoco.MjModel, mujoco.MjData, int, list[int]]:
-    """The kitchen with a thin vertical capsule (z 0.01 .. 2.0 m) on a mocap body."""
+def probe_scene(
+    layout: str, shape: str = "capsule"
+) -> tuple[mujoco.MjModel, mujoco.MjData, int, list[int]]:
+    """The kitchen with a probe on a mocap body: a thin vertical capsule (z 0.01 .. 2.0 m, for
+    floor points) or a small sphere (for points in space)."""
     spec = mujoco.MjSpec.from_string(kitchen_mjcf(layout))
     probe = spec.worldbody.add_body(name="probe", mocap=True)
-    z0, z1 = 0.01, 2.0
-    probe.add_geom(
-        name="probe",
-        type=mujoco.mjtGeom.mjGEOM_CAPSULE,
-        size=[PROBE_RADIUS, (z1 - z0) / 2, 0.0],
-        pos=[0.0, 0.0, (z0 + z1) / 2],
-        contype=0,
-        conaffinity=0,
-    )
+    if shape == "capsule":
+        z0, z1 = 0.01, 2.0
+        size, pos = [PROBE_RADIUS, (z1 - z0) / 2, 0.0], [0.0, 0.0, (z0 + z1) / 2]
+        kind = mujoco.mjtGeom.mjGEOM_CAPSULE
+    else:
+        size, pos, kind = [PROBE_RADIUS, 0.0, 0.0], [0.0, 0.0, 0.0], mujoco.mjtGeom.mjGEOM_SPHERE
+    probe.add_geom(name="probe", type=kind, size=size, pos=pos, contype=0, conaffinity=0)
     model = spec.compile()
     data = mujoco.MjData(model)
     static = [g for g in range(model.ngeom) if model.geom_contype[g] == 1]
@@ -239,23 +240,9 @@ def random_points_3d(n: int, seed: int) -> torch.Tensor:
     return torch.from_numpy(rng.uniform(lo, hi, size=(n, 3)))
 
 
-def sphere_probe_scene(layout: str) -> tuple[mujoco.MjModel, mujoco.MjData, int, list[int]]:
-    """The kitchen with a small sphere on a mocap body."""
-    spec = mujoco.MjSpec.from_string(kitchen_mjcf(layout))
-    probe = spec.worldbody.add_body(name="probe", mocap=True)
-    probe.add_geom(
-        name="probe", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[PROBE_RADIUS, 0, 0],
-        contype=0, conaffinity=0,
-    )  # fmt: skip
-    model = spec.compile()
-    data = mujoco.MjData(model)
-    static = [g for g in range(model.ngeom) if model.geom_contype[g] == 1]
-    return model, data, model.geom("probe").id, static
-
-
 @pytest.mark.parametrize("layout", LAYOUTS)
 def test_furniture_distance_equals_mujoco_distance_to_the_furniture_geoms(layout):
-    model, data, probe, static = sphere_probe_scene(layout)
+    model, data, probe, static = probe_scene(layout, "sphere")
     sdf = FurnitureSDF(layout)
     assert set(sdf.names) == {model.geom(g).name for g in static}
     # points near the furniture: around the table and in front of the shelves and chairs

@@ -146,7 +146,8 @@ class ArmSceneConstraint(StepConstraint):
 
 
 def _point_segment_distance(p: Tensor, a: Tensor, b: Tensor) -> Tensor:
-    """Distance (m) from points ``p [..., S, 1, 3]`` to segments ``a b [..., 1, C, 3]``."""
+    """Distance (m) from points ``p [..., 3]`` to segments from ``a`` to ``b`` (``[..., 3]``),
+    all broadcast together."""
     ab = b - a
     t = ((p - a) * ab).sum(-1) / ab.square().sum(-1).clamp_min(1e-12)
     closest = a + t.clamp(0.0, 1.0).unsqueeze(-1) * ab
@@ -224,9 +225,12 @@ class ArmHumanConstraint(StepConstraint):
             gap = _point_segment_distance(centres.unsqueeze(-2), a.unsqueeze(-3), b.unsqueeze(-3))
             return gap - r_s[:, None] - r_c
 
-        def pick(v: Tensor, index: Tensor) -> Tensor:
-            index = index.expand(v.shape[:-2])[..., None, None].expand(*v.shape[:-2], 1, 3)
-            return v.gather(-2, index)[..., 0, :]
+        def pick(v: Tensor, index: Tensor) -> Tensor:  # v [..., T, K, 3], index [..., T]
+            batch = torch.broadcast_shapes(v.shape[:-2], index.shape)
+            v = v.expand(*batch, *v.shape[-2:])
+            return v.gather(-2, index.expand(batch)[..., None, None].expand(*batch, 1, 3))[
+                ..., 0, :
+            ]
 
         gap = _point_segment_distance(pick(centres, spheres), pick(a, capsules), pick(b, capsules))
         return gap - r_s[spheres] - r_c[capsules]
