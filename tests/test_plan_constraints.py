@@ -172,6 +172,38 @@ def test_arm_constraints_take_batches_of_trajectories(task) -> None:  # type: ig
                 torch.testing.assert_close(rows[i], c.evaluate(one))
 
 
+def test_declared_robot_frames_are_the_frames_the_rows_read(task) -> None:  # type: ignore[no-untyped-def]
+    # the evaluator skips its probe when every robot-reading constraint declares its frames, so
+    # a declaration must list exactly what the constraint reads, in the order it reads them
+    from hrc_envs.scene import FurnitureSDF
+
+    problem = task.problem([], optimize_human=False, optimize_robot=False)
+    traj = problem.shoot(np.zeros(0))
+    declared = [
+        ArmSceneConstraint(FurnitureSDF(task.episode.layout)),
+        ArmHumanConstraint(spheres=(("r_wrist", 0.05), ("LElbow", 0.04))),
+        HandoverConstraint(robot_hand="l_palm"),
+        SceneCollisionConstraint("robot", task.sdf),
+        JointCollisionConstraint(0.5),
+    ]
+    for c in declared:
+        probe = problem.trajectories(traj.human, traj.robot)
+        with torch.no_grad():
+            c.evaluate(probe)
+        assert probe.robot_frames_computed() == c.robot_frames, c
+    # an evaluator over them finds the same frames as its probe would, and the same rows
+    with_declarations = task.problem(declared)
+    x = _point(with_declarations, seed=5)
+    values = with_declarations.evaluator.values(x)
+    jac = with_declarations.evaluator.nonlinear_jacobian(x)
+    undeclared = task.problem(declared)
+    for c in declared:
+        c.robot_frames = None
+    np.testing.assert_array_equal(undeclared.evaluator.values(x), values)
+    np.testing.assert_array_equal(undeclared.evaluator.nonlinear_jacobian(x), jac)
+    assert undeclared.evaluator._robot_frames == with_declarations.evaluator._robot_frames
+
+
 @pytest.mark.parametrize(
     ("make", "match"),
     [

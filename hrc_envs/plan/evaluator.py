@@ -253,9 +253,12 @@ class ConstraintEvaluator:
         return run
 
     def _frames_read(self, traj: Trajectories) -> tuple[str, ...]:
-        """The Pepper frames the nonlinear constraints read, found by evaluating them once
-        without a graph on a copy of ``traj`` that shares no features with it (constraints do
-        not declare their links)."""
+        """The Pepper frames the nonlinear constraints read: their ``robot_frames`` when every
+        one that reads the robot declares them, else found by evaluating them once without a
+        graph on a copy of ``traj`` that shares no features with it."""
+        readers = [c for c, _block in self._nonlinear if "robot" in c.agents]
+        if all(c.robot_frames is not None for c in readers):
+            return tuple(dict.fromkeys(name for c in readers for name in c.robot_frames or ()))
         probe = self.problem.trajectories(traj.human.detach(), traj.robot.detach())
         with torch.no_grad():
             for c, _block in self._nonlinear:

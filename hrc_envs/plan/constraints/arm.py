@@ -128,6 +128,7 @@ class ArmSceneConstraint(StepConstraint):
             raise InvalidInputError(f"sdf must be a FurnitureSDF, got {type(sdf).__name__}")
         self.sdf = sdf
         self.spheres = _check_spheres(spheres)
+        self.robot_frames = tuple(name for name, _ in self.spheres)
         self.margin = _check_margin(margin)
         self._setup(
             name,
@@ -177,6 +178,7 @@ class ArmHumanConstraint(StepConstraint):
         name: str = "arm_human",
     ) -> None:
         self.spheres = _check_spheres(spheres)
+        self.robot_frames = tuple(name for name, _ in self.spheres)
         try:
             caps = tuple((str(a), str(b), float(r)) for a, b, r in capsules)
         except (TypeError, ValueError) as error:

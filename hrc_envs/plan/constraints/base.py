@@ -75,11 +75,16 @@ class Constraint(abc.ABC):
         agents: the trajectories the constraint reads (``{"human"}``, ``{"robot"}`` or both).
         linear: True when the rows are affine in the robot controls and read only the robot
             (their Jacobian is computed once); the human's shooting is never affine.
+        robot_frames: the Pepper frames (:meth:`Trajectories.robot_frame`) the rows read, in the
+            order they read them, when the constraint declares them; None: not declared (the
+            evaluator then finds them by evaluating the constraint once). A constraint that reads
+            no frame, only the base, declares ``()``.
     """
 
     name: str = "constraint"
     agents: frozenset[Agent] = frozenset()
     linear: bool = False
+    robot_frames: tuple[str, ...] | None = None
 
     @abc.abstractmethod
     def rows(self, steps: int) -> int:

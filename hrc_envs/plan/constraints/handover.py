@@ -111,6 +111,7 @@ class HandoverConstraint(StepConstraint):
         self.distance, self.facing_weight = float(distance), float(facing_weight)
         self.tolerance = float(tolerance)
         self.human_hand, self.robot_hand = human_hand, robot_hand
+        self.robot_frames = (robot_hand,)
         self._setup(
             name, ("human", "robot"), time, aggregation or Aggregation("smooth", temperature=0.005)
         )

@@ -37,6 +37,7 @@ class JointCollisionConstraint(StepConstraint):
         if not (isinstance(distance, int | float) and distance > 0):
             raise InvalidInputError(f"distance must be > 0 m, got {distance!r}")
         self.distance = float(distance)
+        self.robot_frames = ()  # the base only
         self._setup(
             name,
             ("human", "robot"),

@@ -46,6 +46,7 @@ class SceneCollisionConstraint(StepConstraint):
         if not (isinstance(radius, int | float) and radius >= 0):
             raise InvalidInputError(f"radius must be >= 0 m, got {radius!r}")
         self.agent, self.sdf, self.radius = agent, sdf, float(radius)
+        self.robot_frames = ()  # the base only
         self._setup(
             name or f"scene_{agent}",
             (agent,),
