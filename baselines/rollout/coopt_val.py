@@ -50,14 +50,19 @@ VARIANTS: dict[str, dict[str, Any]] = {
     "ours_4hz": {},  # re-plan every 5 steps (4 Hz), up to 40 iterations
     "ours_10hz_it4": {"replan_every": 2, "max_iter": 4},
     "ours_10hz_it2": {"replan_every": 2, "max_iter": 2},
+    # the env's human_control_scale (control per unit action, default 0.05: the human agent's
+    # base offsets are clipped at 1 m/s) raised, so that the human can execute the plan
+    "ours_4hz_scale025": {"human_control_scale": 0.25},
 }
+"""Changes to :data:`BASE`; ``human_control_scale`` goes to the env, the rest to the controller."""
 
 
 def run_variant(name: str, episodes: list[int]) -> dict[str, Any]:
     """Every episode of the list with one variant: successes, failures, re-solve times."""
     settings = {**BASE, **VARIANTS[name]}
+    env_kwargs = {k: settings.pop(k) for k in ("human_control_scale",) if k in settings}
     period = settings["replan_every"] * 0.05
-    env = parallel_env("handover", "controls", episodes="val")
+    env = parallel_env("handover", "controls", episodes="val", **env_kwargs)
     successes, failures, resolve_s, iterations = [], collections.Counter(), [], []
     touching: collections.Counter[str] = collections.Counter()
     started = time.perf_counter()
@@ -85,6 +90,7 @@ def run_variant(name: str, episodes: list[int]) -> dict[str, Any]:
     times = np.asarray(resolve_s)
     return {
         "settings": settings,
+        "env": env_kwargs,
         "period_s": period,
         "successes": successes,
         "success_rate": len(successes) / len(episodes),
