@@ -194,6 +194,20 @@ def test_arm_clearance_adds_the_arm_constraints_around_the_predicted_human(env):
     )
 
 
+def test_human_bound_reaches_the_co_optimised_problem(env):
+    ctrl = controller(human_bound=(1.0, 1.0, 1.5))
+    run(env, ctrl)
+    problem = ctrl._plan_problem
+    assert problem.optimize_human
+    np.testing.assert_array_equal(problem.human_bound, [1.0, 1.0, 1.5])
+    lower, upper = problem.bounds()
+    human = slice(0, problem.n_human)
+    np.testing.assert_array_equal(
+        upper[human].reshape(-1, 3), np.tile([1.0, 1.0, 1.5], (problem.horizon, 1))
+    )
+    np.testing.assert_array_equal(lower[human], -upper[human])
+
+
 def test_bad_arguments_name_what_is_valid():
     with pytest.raises(UnknownNameError, match="ours"):
         TrajOptController("our")
@@ -207,6 +221,9 @@ def test_bad_arguments_name_what_is_valid():
         TrajOptController(clearance=0.0)
     with pytest.raises(InvalidInputError, match="arm_clearance"):
         TrajOptController(arm_clearance=-0.01)
+    for bad in ((1.0, 2.0), -1.0, "fast", (1.0, 1.0, 0.0)):
+        with pytest.raises(InvalidInputError, match="human_bound"):
+            TrajOptController(human_bound=bad)
     with pytest.raises(InvalidInputError, match="predictor"):
         TrajOptController(predictor=3)
     with pytest.raises(InvalidInputError, match="info\\['task'\\]"):

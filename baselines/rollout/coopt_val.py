@@ -53,6 +53,8 @@ VARIANTS: dict[str, dict[str, Any]] = {
     # the env's human_control_scale (control per unit action, default 0.05: the human agent's
     # base offsets are clipped at 1 m/s) raised, so that the human can execute the plan
     "ours_4hz_scale025": {"human_control_scale": 0.25},
+    # or the plan's human controls bounded to what the env executes at the default scale
+    "ours_4hz_bound": {"human_bound": (1.0, 1.0, 1.0)},
 }
 """Changes to :data:`BASE`; ``human_control_scale`` goes to the env, the rest to the controller."""
 

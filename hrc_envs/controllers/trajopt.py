@@ -257,6 +257,11 @@ class TrajOptController:
             the predicted human's body, its hands excepted
             (:class:`~hrc_envs.plan.constraints.ArmHumanConstraint`), at every planned step; or
             None (the thesis's constraints only: the arms are not modelled).
+        human_bound: box on the co-optimised human's controls (``TaskConfig.human_bound``:
+            planar base-velocity and yaw-rate offsets, m/s and rad/s; one number or three), or
+            None (free). In the PettingZoo env the human agent executes at most one unit of
+            ``human_control_scale`` per step: with the default 0.05, offsets of about 1 m/s and
+            1 rad/s.
         predictor: the planning predictor: None (the shipped controllable ``pvred``), a shipped
             predictor's name (``"goal_pvred"``: the goal-conditioned model the env's ``goal``
             human runs, given the env's current human goal, held over the plan) or a
@@ -287,6 +292,7 @@ class TrajOptController:
         clearance: float | None = None,
         robot_radius: float = 0.3,
         arm_clearance: float | None = None,
+        human_bound: float | tuple[float, ...] | None = None,
         predictor: MotionPredictor | str | None = None,
         warm_start: bool = True,
         seed: int = 0,
@@ -354,6 +360,16 @@ class TrajOptController:
         self.clearance = None if clearance is None else float(clearance)
         self.robot_radius = float(robot_radius)
         self.arm_clearance = None if arm_clearance is None else float(arm_clearance)
+        try:
+            bounds = np.atleast_1d(np.asarray(1.0 if human_bound is None else human_bound, float))
+        except (TypeError, ValueError):
+            bounds = np.zeros(0)
+        if bounds.ndim != 1 or bounds.size not in (1, 3) or not np.all(bounds > 0):
+            raise InvalidInputError(
+                f"human_bound must be None, a positive number or three positive numbers "
+                f"(m/s, m/s, rad/s), got {human_bound!r}"
+            )
+        self.human_bound = None if human_bound is None else tuple(float(b) for b in bounds)
         self.warm_start = bool(warm_start)
         self.seed = int(seed)
         self.threads = threads
@@ -530,8 +546,12 @@ class TrajOptController:
         distance = self.handover_distance
         if distance is None:
             distance = 0.5 * float(state.get("handover_distance", 0.1))
+        bound = self.human_bound
         config = TaskConfig(
-            horizon=horizon, handover_distance=distance, robot_radius=self.robot_radius
+            horizon=horizon,
+            handover_distance=distance,
+            robot_radius=self.robot_radius,
+            human_bound=bound[0] if bound is not None and len(bound) == 1 else bound,
         )
         predictor = self._get_predictor()
         goal = state.get("human_goal") if predictor.takes_goal else None
