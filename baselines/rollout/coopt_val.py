@@ -16,32 +16,14 @@ time if every re-solve after the first, cold one took at most ``k · 50`` ms). O
 
 from __future__ import annotations
 
-import argparse
-import collections
-import json
-import statistics
-import sys
-import time
-from pathlib import Path
 from typing import Any
 
-import numpy as np
-import torch
+from settings_val import Tally, run_cli
 
-from hrc_envs.controllers.trajopt import TrajOptController
+from hrc_envs.controllers.trajopt import ROLLOUT_SETTINGS, TrajOptController
 from hrc_envs.envs.parallel import parallel_env
 
-BASE: dict[str, Any] = {
-    "method": "ours",
-    "predictor": "pvred",
-    "replan_every": 5,
-    "end_margin": 4,
-    "clearance": 0.5,
-    "arm_clearance": 0.02,
-    "max_iter": 40,
-    "first_max_iter": 80,
-    "time_limit": 120.0,
-}
+BASE: dict[str, Any] = {**ROLLOUT_SETTINGS, "method": "ours", "predictor": "pvred"}
 """The rollout settings (:data:`~hrc_envs.controllers.trajopt.ROLLOUT_SETTINGS`) with the
 co-optimisation of both agents instead of predict-then-plan, and the planning predictor the
 human agent runs."""
@@ -63,11 +45,8 @@ def run_variant(name: str, episodes: list[int]) -> dict[str, Any]:
     """Every episode of the list with one variant: successes, failures, re-solve times."""
     settings = {**BASE, **VARIANTS[name]}
     env_kwargs = {k: settings.pop(k) for k in ("human_control_scale",) if k in settings}
-    period = settings["replan_every"] * 0.05
     env = parallel_env("handover", "controls", episodes="val", **env_kwargs)
-    successes, failures, resolve_s, iterations = [], collections.Counter(), [], []
-    touching: collections.Counter[str] = collections.Counter()
-    started = time.perf_counter()
+    tally = Tally()
     try:
         for episode in episodes:
             ctrl = TrajOptController(**settings)
@@ -79,66 +58,18 @@ def run_variant(name: str, episodes: list[int]) -> dict[str, Any]:
                 human = ctrl.human_action(infos["human"], scale=env.human_control_scale)
                 observations, _, _, _, infos = env.step({"robot": robot, "human": human})
                 info = infos.get("robot", info)
-            if info.get("is_success"):
-                successes.append(episode)
-            else:
-                failures[str(info.get("failure"))] += 1
-                touching.update(info.get("failure_contacts") or ())
-            later = [s for s in ctrl.solves if s.warm]
-            resolve_s.extend(s.time_s for s in later)
-            iterations.extend(s.iterations for s in later)
+            success = bool(info.get("is_success"))
+            tally.add(episode, success, info.get("failure"), info.get("failure_contacts"), ctrl)
     finally:
         env.close()
-    times = np.asarray(resolve_s)
     return {
-        "settings": settings,
+        **tally.summary(settings, settings["replan_every"] * 0.05, len(episodes)),
         "env": env_kwargs,
-        "period_s": period,
-        "successes": successes,
-        "success_rate": len(successes) / len(episodes),
-        "failures": dict(failures),
-        "failure_contacts": dict(touching.most_common()),
-        "resolves": int(times.size),
-        "resolve_ms_median": 1e3 * float(np.median(times)) if times.size else None,
-        "resolve_ms_p90": 1e3 * float(np.percentile(times, 90)) if times.size else None,
-        "resolve_ms_max": 1e3 * float(times.max()) if times.size else None,
-        "resolves_within_period": float(np.mean(times <= period)) if times.size else None,
-        "resolve_iterations_median": statistics.median(iterations) if iterations else None,
-        "wall_s": time.perf_counter() - started,
     }
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--variants", default=",".join(VARIANTS), help="comma list")
-    parser.add_argument("--first", type=int, default=0, help="first validation episode")
-    parser.add_argument("--episodes", type=int, default=20)
-    parser.add_argument("--out", type=Path, default=None)
-    args = parser.parse_args(argv)
-    names = [v for v in args.variants.split(",") if v]
-    unknown = [v for v in names if v not in VARIANTS]
-    if unknown:
-        parser.error(f"unknown variants {unknown}; valid: {', '.join(VARIANTS)}")
-    torch.set_num_threads(1)
-    episodes = list(range(args.first, args.first + args.episodes))
-    results = {}
-    for name in names:
-        results[name] = r = run_variant(name, episodes)
-        print(
-            f"{name}: success {len(r['successes'])}/{len(episodes)} {r['successes']}, "
-            f"failures {r['failures']} {r['failure_contacts']}; {r['resolves']} re-solves, "
-            f"median {r['resolve_iterations_median']} iterations, {r['resolve_ms_median']:.0f} ms "
-            f"(p90 {r['resolve_ms_p90']:.0f}, max {r['resolve_ms_max']:.0f}) against a "
-            f"{1e3 * r['period_s']:.0f} ms period: {100 * r['resolves_within_period']:.0f}% "
-            f"within; wall {r['wall_s']:.0f} s",
-            flush=True,
-        )
-    if args.out is not None:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        command = "python baselines/rollout/coopt_val.py " + " ".join(
-            sys.argv[1:] if argv is None else argv
-        )
-        args.out.write_text(json.dumps({"command": command, "results": results}, indent=1))
+    run_cli(argv, __doc__.splitlines()[0], VARIANTS, run_variant, "baselines/rollout/coopt_val.py")
 
 
 if __name__ == "__main__":

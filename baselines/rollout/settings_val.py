@@ -29,6 +29,7 @@ import json
 import statistics
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -51,62 +52,97 @@ VARIANTS: dict[str, dict[str, Any]] = {
 }
 
 
+class Tally:
+    """What a variant's episodes add up to: successes, failure kinds and the bodies that touched,
+    and the warm re-solves' wall times and iterations (the first, cold solve left out)."""
+
+    def __init__(self) -> None:
+        self.successes: list[int] = []
+        self.failures: collections.Counter[str] = collections.Counter()
+        self.touching: collections.Counter[str] = collections.Counter()
+        self.resolve_s: list[float] = []
+        self.iterations: list[int] = []
+        self.started = time.perf_counter()
+
+    def add(
+        self,
+        episode: int,
+        success: bool,
+        failure: str | None,
+        contacts: Any,
+        ctrl: TrajOptController,
+    ) -> None:
+        """One episode's outcome and the solves of its controller."""
+        if success:
+            self.successes.append(episode)
+        else:
+            self.failures[str(failure)] += 1
+            self.touching.update(contacts or ())
+        later = [s for s in ctrl.solves if s.warm]
+        self.resolve_s.extend(s.time_s for s in later)
+        self.iterations.extend(s.iterations for s in later)
+
+    def summary(self, settings: dict[str, Any], period: float, episodes: int) -> dict[str, Any]:
+        """The JSON record of the variant."""
+        times = np.asarray(self.resolve_s)
+        return {
+            "settings": settings,
+            "period_s": period,
+            "successes": self.successes,
+            "success_rate": len(self.successes) / episodes,
+            "failures": dict(self.failures),
+            "failure_contacts": dict(self.touching.most_common()),
+            "resolves": int(times.size),
+            "resolve_ms_median": 1e3 * float(np.median(times)) if times.size else None,
+            "resolve_ms_p90": 1e3 * float(np.percentile(times, 90)) if times.size else None,
+            "resolve_ms_max": 1e3 * float(times.max()) if times.size else None,
+            "resolves_within_period": float(np.mean(times <= period)) if times.size else None,
+            "resolve_iterations_median": (
+                statistics.median(self.iterations) if self.iterations else None
+            ),
+            "wall_s": time.perf_counter() - self.started,
+        }
+
+
 def run_variant(name: str, episodes: list[int]) -> dict[str, Any]:
     """Every episode of the list with one variant: successes, failures, re-solve times."""
     settings = {**ROLLOUT_SETTINGS, **VARIANTS[name]}
-    period = settings["replan_every"] * 0.05
     env = gymnasium.make("HRC-Handover-v0", episodes="val")
-    successes, failures, resolve_s, iterations = [], collections.Counter(), [], []
-    touching: collections.Counter[str] = collections.Counter()
-    started = time.perf_counter()
+    tally = Tally()
     try:
         for episode in episodes:
             ctrl = TrajOptController(**settings)
             result = run_episode(env, ctrl, episode, env_id="HRC-Handover-v0")
-            if result.success:
-                successes.append(episode)
-            else:
-                failures[result.failure] += 1
-                touching.update(result.failure_contacts)
-            later = [s for s in ctrl.solves if s.warm]
-            resolve_s.extend(s.time_s for s in later)
-            iterations.extend(s.iterations for s in later)
+            tally.add(episode, result.success, result.failure, result.failure_contacts, ctrl)
     finally:
         env.close()
-    times = np.asarray(resolve_s)
-    return {
-        "settings": settings,
-        "period_s": period,
-        "successes": successes,
-        "success_rate": len(successes) / len(episodes),
-        "failures": dict(failures),
-        "failure_contacts": dict(touching.most_common()),
-        "resolves": int(times.size),
-        "resolve_ms_median": 1e3 * float(np.median(times)) if times.size else None,
-        "resolve_ms_p90": 1e3 * float(np.percentile(times, 90)) if times.size else None,
-        "resolve_ms_max": 1e3 * float(times.max()) if times.size else None,
-        "resolves_within_period": float(np.mean(times <= period)) if times.size else None,
-        "resolve_iterations_median": statistics.median(iterations) if iterations else None,
-        "wall_s": time.perf_counter() - started,
-    }
+    return tally.summary(settings, settings["replan_every"] * 0.05, len(episodes))
 
 
-def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--variants", default=",".join(VARIANTS), help="comma list")
+def run_cli(
+    argv: list[str] | None,
+    description: str,
+    variants: dict[str, dict[str, Any]],
+    run: Callable[[str, list[int]], dict[str, Any]],
+    script: str,
+) -> None:
+    """The command line of a validation script: run the chosen variants on validation
+    episodes, print one line each, write the JSON record with the command."""
+    parser = argparse.ArgumentParser(description=description)
+    parser.add_argument("--variants", default=",".join(variants), help="comma list")
     parser.add_argument("--first", type=int, default=0, help="first validation episode")
     parser.add_argument("--episodes", type=int, default=20)
     parser.add_argument("--out", type=Path, default=None)
     args = parser.parse_args(argv)
     names = [v for v in args.variants.split(",") if v]
-    unknown = [v for v in names if v not in VARIANTS]
+    unknown = [v for v in names if v not in variants]
     if unknown:
-        parser.error(f"unknown variants {unknown}; valid: {', '.join(VARIANTS)}")
+        parser.error(f"unknown variants {unknown}; valid: {', '.join(variants)}")
     torch.set_num_threads(1)
     episodes = list(range(args.first, args.first + args.episodes))
     results = {}
     for name in names:
-        results[name] = r = run_variant(name, episodes)
+        results[name] = r = run(name, episodes)
         print(
             f"{name}: success {len(r['successes'])}/{len(episodes)} {r['successes']}, "
             f"failures {r['failures']} {r['failure_contacts']}; {r['resolves']} re-solves, median "
@@ -118,10 +154,14 @@ def main(argv: list[str] | None = None) -> None:
         )
     if args.out is not None:
         args.out.parent.mkdir(parents=True, exist_ok=True)
-        command = "python baselines/rollout/settings_val.py " + " ".join(
-            sys.argv[1:] if argv is None else argv
-        )
+        command = f"python {script} " + " ".join(sys.argv[1:] if argv is None else argv)
         args.out.write_text(json.dumps({"command": command, "results": results}, indent=1))
+
+
+def main(argv: list[str] | None = None) -> None:
+    run_cli(
+        argv, __doc__.splitlines()[0], VARIANTS, run_variant, "baselines/rollout/settings_val.py"
+    )
 
 
 if __name__ == "__main__":

@@ -360,16 +360,18 @@ class TrajOptController:
         self.clearance = None if clearance is None else float(clearance)
         self.robot_radius = float(robot_radius)
         self.arm_clearance = None if arm_clearance is None else float(arm_clearance)
-        try:
-            bounds = np.atleast_1d(np.asarray(1.0 if human_bound is None else human_bound, float))
-        except (TypeError, ValueError):
-            bounds = np.zeros(0)
-        if bounds.ndim != 1 or bounds.size not in (1, 3) or not np.all(bounds > 0):
-            raise InvalidInputError(
-                f"human_bound must be None, a positive number or three positive numbers "
-                f"(m/s, m/s, rad/s), got {human_bound!r}"
-            )
-        self.human_bound = None if human_bound is None else tuple(float(b) for b in bounds)
+        self.human_bound: tuple[float, ...] | None = None
+        if human_bound is not None:  # checked here: a bad value would only fail every solve
+            try:
+                bounds = np.atleast_1d(np.asarray(human_bound, dtype=float))
+            except (TypeError, ValueError):
+                bounds = np.zeros(0)
+            if bounds.ndim != 1 or bounds.size not in (1, 3) or not np.all(bounds > 0):
+                raise InvalidInputError(
+                    f"human_bound must be None, a positive number or three positive numbers "
+                    f"(m/s, m/s, rad/s), got {human_bound!r}"
+                )
+            self.human_bound = tuple(float(b) for b in bounds)
         self.warm_start = bool(warm_start)
         self.seed = int(seed)
         self.threads = threads
@@ -546,12 +548,11 @@ class TrajOptController:
         distance = self.handover_distance
         if distance is None:
             distance = 0.5 * float(state.get("handover_distance", 0.1))
-        bound = self.human_bound
         config = TaskConfig(
             horizon=horizon,
             handover_distance=distance,
             robot_radius=self.robot_radius,
-            human_bound=bound[0] if bound is not None and len(bound) == 1 else bound,
+            human_bound=self.human_bound,
         )
         predictor = self._get_predictor()
         goal = state.get("human_goal") if predictor.takes_goal else None

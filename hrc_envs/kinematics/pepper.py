@@ -640,6 +640,17 @@ def rollout_dynamics(state0: Tensor, controls: Tensor, dt: float = 0.05) -> Tens
     return torch.cat([torch.stack([x, y, yaw], dim=-1), arm], dim=-1)
 
 
+def _cotangent(cotangent: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
+    """``cotangent`` as floats ``[k, *shape]`` (k cotangents of an array of ``shape``), or a clear
+    error."""
+    lam = np.asarray(cotangent, dtype=float)
+    if lam.ndim != len(shape) + 1 or lam.shape[1:] != shape:
+        raise InvalidInputError(
+            f"cotangent must have shape [k, {', '.join(map(str, shape))}], got {lam.shape}"
+        )
+    return lam
+
+
 class DynamicsLinearization:
     """One robot rollout of f^R in NumPy and its vector-Jacobian product (the planner's robot
     half: :meth:`pullback` replaces a batched autograd backward through
@@ -672,12 +683,7 @@ class DynamicsLinearization:
 
     def pullback(self, cotangent: np.ndarray) -> np.ndarray:
         """``[k, T, 8]`` cotangents of :attr:`states` -> ``[k, T, 7]`` of the controls."""
-        lam = np.asarray(cotangent, dtype=float)
-        if lam.ndim != 3 or lam.shape[1:] != self.states.shape:
-            raise InvalidInputError(
-                f"cotangent must have shape [k, {self.states.shape[0]}, {STATE_DIM}], "
-                f"got {lam.shape}"
-            )
+        lam = _cotangent(cotangent, self.states.shape)
         dt = self.dt
         later = np.flip(np.cumsum(np.flip(lam, 1), 1), 1)  # sum over t >= k of each state's
         lx, ly, lyaw = later[..., 0], later[..., 1], later[..., 2]
@@ -753,12 +759,7 @@ class FramesLinearization:
 
     def pullback(self, cotangent: np.ndarray) -> np.ndarray:
         """``[k, T, F, 3]`` cotangents of :attr:`positions` -> ``[k, T, 8]`` of the states."""
-        lam = np.asarray(cotangent, dtype=float)
-        if lam.ndim != 4 or lam.shape[1:] != self.positions.shape:
-            raise InvalidInputError(
-                f"cotangent must have shape [k, {', '.join(map(str, self.positions.shape))}], "
-                f"got {lam.shape}"
-            )
+        lam = _cotangent(cotangent, self.positions.shape)
         k, T = lam.shape[:2]
         lam_p: dict[int, np.ndarray] = {}
         lam_r: dict[int, np.ndarray] = {}

@@ -210,37 +210,39 @@ class ArmHumanConstraint(StepConstraint):
 
     def clearance(self, traj: Trajectories) -> Tensor:
         """``[..., T, S, C]`` distance (m) between each arm sphere's and each capsule's surface."""
-        return self._clearance(traj, slice(None), slice(None))
+        return _all_pairs(*self._geometry(traj))
 
-    def _clearance(
-        self, traj: Trajectories, spheres: Tensor | slice, capsules: Tensor | slice
-    ) -> Tensor:
-        """:meth:`clearance` of the given spheres and capsules: all pairs for slices, else the
-        pairs ``(spheres[..., t], capsules[..., t])`` at each step (index tensors ``[..., T]``)."""
+    def _geometry(self, traj: Trajectories) -> tuple[Tensor, Tensor, Tensor, Tensor, Tensor]:
+        """Sphere centres ``[..., T, S, 3]``, capsule ends ``a, b [..., T, C, 3]``, radii."""
         dtype = traj.robot.dtype
-        centres = _sphere_centres(traj, self.spheres)  # [..., T, S, 3]
+        centres = _sphere_centres(traj, self.spheres)
         joints = traj.human_positions()
-        a, b = joints[..., self._ends[0], :], joints[..., self._ends[1], :]  # [..., T, C, 3]
         r_s = torch.tensor([r for _, r in self.spheres], dtype=dtype)
         r_c = torch.tensor([r for _, _, r in self.capsules], dtype=dtype)
-        if isinstance(spheres, slice):
-            gap = _point_segment_distance(centres.unsqueeze(-2), a.unsqueeze(-3), b.unsqueeze(-3))
-            return gap - r_s[:, None] - r_c
-
-        def pick(v: Tensor, index: Tensor) -> Tensor:  # v [..., T, K, 3], index [..., T]
-            batch = torch.broadcast_shapes(v.shape[:-2], index.shape)
-            v = v.expand(*batch, *v.shape[-2:])
-            return v.gather(-2, index.expand(batch)[..., None, None].expand(*batch, 1, 3))[
-                ..., 0, :
-            ]
-
-        gap = _point_segment_distance(pick(centres, spheres), pick(a, capsules), pick(b, capsules))
-        return gap - r_s[spheres] - r_c[capsules]
+        return centres, joints[..., self._ends[0], :], joints[..., self._ends[1], :], r_s, r_c
 
     def per_step(self, traj: Trajectories) -> Tensor:
-        # the closest pair of each step; only its distance enters the rows (the same value and
-        # gradient as the max over all pairs, and the backward pass runs through one pair per
-        # step). Not under no_grad: the features the trajectories cache must keep their graph.
-        closest = self.clearance(traj).detach().flatten(-2).argmin(dim=-1)
-        count = len(self.capsules)
-        return self.margin - self._clearance(traj, closest // count, closest % count)
+        # the closest pair of each step, found without a graph from the features (which the
+        # trajectories cache with theirs); only its distance enters the rows: the same value and
+        # gradient as the max over all pairs, with a backward pass through one pair per step
+        centres, a, b, r_s, r_c = self._geometry(traj)
+        with torch.no_grad():
+            closest = _all_pairs(centres, a, b, r_s, r_c).flatten(-2).argmin(dim=-1)
+        spheres, capsules = closest // len(self.capsules), closest % len(self.capsules)
+        gap = _point_segment_distance(
+            _pick(centres, spheres), _pick(a, capsules), _pick(b, capsules)
+        )
+        return self.margin - (gap - r_s[spheres] - r_c[capsules])
+
+
+def _all_pairs(centres: Tensor, a: Tensor, b: Tensor, r_s: Tensor, r_c: Tensor) -> Tensor:
+    """``[..., T, S, C]`` surface distances of every sphere-capsule pair."""
+    gap = _point_segment_distance(centres.unsqueeze(-2), a.unsqueeze(-3), b.unsqueeze(-3))
+    return gap - r_s[:, None] - r_c
+
+
+def _pick(v: Tensor, index: Tensor) -> Tensor:
+    """``v [..., T, K, 3]`` at ``index [..., T]`` along K, broadcast: ``[..., T, 3]``."""
+    batch = torch.broadcast_shapes(v.shape[:-2], index.shape)
+    v = v.expand(*batch, *v.shape[-2:])
+    return v.gather(-2, index.expand(batch)[..., None, None].expand(*batch, 1, 3))[..., 0, :]
