@@ -59,6 +59,9 @@ FPS = 20.0
 ROBOT_CLEARANCE = 0.30
 """Minimum distance (m) from Pepper's base centre to any obstacle footprint at start and goal
 (Pepper's base reaches 0.23-0.28 m from its centre)."""
+HANDOVER_STANDOFF = 0.8
+"""Base-to-base distance (m) at which the participant stops to hand over (the figure and its
+source: :class:`hrc_envs.envs.participant.ParticipantSettings`)."""
 _TASK_CODES = {name: i for i, name in enumerate(TASKS)}
 
 
@@ -160,8 +163,9 @@ class Placement:
         clearance: Pepper's base centre to the furniture's footprints at start and goal (m).
         handover_way_clearance: the straight way from the human to Pepper keeps this from the
             furniture (m; None: not checked).
-        path_clearance: Pepper's start and goal keep this from every base position of the
-            human's path up to its goal (m; None: only the first / last frame, 0.7 m).
+        path_clearance: (avoidance) Pepper's start and goal, (pick-handover) its start, keep
+            this from every base position of the human's path up to its goal (m; None: only
+            the first / last frame, 0.7 m).
         stop_clearance: Pepper's start-goal line keeps this from the human's base target (m;
             None: not checked).
         crossing_length: (min, max) length of Pepper's start-goal line (m; None: timed by
@@ -169,7 +173,9 @@ class Placement:
         goal_clearance: (avoidance) Pepper's goal, where it stays, keeps this (m) from the
             human's stop and from the floor point under its palm target (None: not checked).
         walk_pace: (avoidance, pick-handover) the human's recorded way to its goal, walked at
-            this pace (m/s), plus 1.5 s to reach, fits in the horizon (None: not checked).
+            this pace (m/s), plus 1.5 s to reach, fits in the horizon (pick-handover: and the
+            way back from the pick to ``HANDOVER_STANDOFF`` from Pepper's start plus 1.5 s to
+            hand over; None: not checked).
     """
 
     clearance: float = ROBOT_CLEARANCE
@@ -194,16 +200,27 @@ PARTICIPANT_PLACEMENT = Placement(
 
 
 def _handover_robot(
-    rng, sdf, human: np.ndarray, heading: np.ndarray, arm: np.ndarray, placement: Placement
+    rng,
+    sdf,
+    human: np.ndarray,
+    heading: np.ndarray,
+    arm: np.ndarray,
+    placement: Placement,
+    way: np.ndarray | None = None,
 ) -> np.ndarray | None:
+    """Pepper 1.2-2 m ahead of the human, facing it; with ``way`` (pick-handover: the human's
+    base positions up to its pick) it also keeps ``placement.path_clearance`` from those."""
     base = human[:2]
     for _ in range(200):
         bearing = math.atan2(heading[1], heading[0]) + rng.uniform(-math.pi / 3, math.pi / 3)
         xy = base + rng.uniform(1.2, 2.0) * np.array([math.cos(bearing), math.sin(bearing)])
         if not _free(sdf, xy, base[None], placement.clearance):
             continue
-        way = placement.handover_way_clearance
-        if way is not None and not _segment_free(sdf, base, xy, way):
+        if way is not None and placement.path_clearance is not None:
+            if float(np.min(np.hypot(*(way - xy).T))) < placement.path_clearance:
+                continue
+        to_pepper = placement.handover_way_clearance
+        if to_pepper is not None and not _segment_free(sdf, base, xy, to_pepper):
             continue
         to_human = base - xy
         yaw = math.atan2(to_human[1], to_human[0]) + rng.uniform(-math.pi / 6, math.pi / 6)
@@ -421,6 +438,7 @@ def iter_episodes(
             length = float(np.linalg.norm(np.diff(way, axis=0), axis=1).sum())
             if length / placement.walk_pace + 1.5 > horizon / FPS:
                 continue
+            walk = length / placement.walk_pace + 1.5  # the walk and the reach (s)
         rng = np.random.default_rng([seed, _TASK_CODES[task], int(candidate)])
         layout = layout_at(rec, start)
         sdf = sdfs.setdefault(layout, SceneSDF(layout))
@@ -443,10 +461,22 @@ def iter_episodes(
             robot_start, robot_goal = crossing
         else:
             robot_start = _handover_robot(
-                rng, sdf, past[-1], human_heading(past[-1]), arm, placement
+                rng,
+                sdf,
+                past[-1],
+                human_heading(past[-1]),
+                arm,
+                placement,
+                rec.human[start - 1 : detail.frame + 1, :2] if task == "pick_handover" else None,
             )
             if robot_start is None:
                 continue
+            if task == "pick_handover" and placement.walk_pace is not None:
+                # and back from the pick to Pepper, and the handover (1.5 s)
+                back = float(np.hypot(*(rec.human[detail.frame, :2] - robot_start[:2])))
+                walk += max(0.0, back - HANDOVER_STANDOFF) / placement.walk_pace + 1.5
+                if walk > horizon / FPS:
+                    continue
         if task == "handover":
             obj = str(detail)
         else:

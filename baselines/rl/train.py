@@ -7,8 +7,9 @@
   native vector env: one batched predictor call for all humans per step), observations
   normalised by SB3's ``VecNormalize`` (rewards left raw, so returns are the env's).
 - Every ``--eval-every`` steps: the deterministic policy on the first ``--eval-episodes``
-  episodes of the held-out ``test`` split (the ones ``hrc-envs rollout`` uses), success rate and
-  mean return to ``eval.csv``.
+  episodes of the certified ``--eval-split`` list (default ``val``, the validation participant:
+  the learning curve and every setting are read on it; the held-out ``test`` list is for the
+  comparison only), success rate and mean return to ``eval.csv``.
 - Checkpoints (policy + normalisation statistics) every ``--checkpoint-every`` steps, SB3's
   logger to CSV (``progress.csv``; TensorBoard as well when ``tensorboard`` is installed), the
   learning curve as ``curve.png``, the final policy as ``<algo>_<task>.zip`` +
@@ -33,6 +34,7 @@ import hrc_envs  # noqa: F401
 from hrc_envs.controllers.sb3 import POLICY_DIR, HRCVecEnv, ObsNormalizer
 from hrc_envs.envs.registration import ENV_IDS
 from hrc_envs.envs.vector import HRCVectorEnv
+from hrc_envs.episodes import SPLITS
 from hrc_envs.errors import InvalidInputError, UnknownNameError
 
 TASKS = {
@@ -45,7 +47,7 @@ TASKS = {
 def evaluate_policy(
     model: Any, normalizer: ObsNormalizer | None, env: HRCVectorEnv
 ) -> dict[str, float]:
-    """Deterministic episodes ``0..num_envs-1`` of ``env``'s list, one per sub-env (held out)."""
+    """Deterministic episodes ``0..num_envs-1`` of ``env``'s list, one per sub-env."""
     n = env.num_envs
     obs, _ = env.reset(seed=0, options={"episode": list(range(n))})
     done = np.zeros(n, dtype=bool)
@@ -144,6 +146,12 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     p.add_argument("--gradient-steps", type=int, default=1, help="SAC gradient steps per step")
     p.add_argument("--eval-every", type=int, default=20_000)
     p.add_argument("--eval-episodes", type=int, default=20)
+    p.add_argument(
+        "--eval-split",
+        choices=SPLITS,
+        default="val",
+        help="the list the learning curve is measured on (default val; test is held out)",
+    )
     p.add_argument("--checkpoint-every", type=int, default=50_000)
     p.add_argument("--ship", action="store_true", help="copy the final policy into the package")
     args = p.parse_args(argv)
@@ -168,7 +176,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     train_env = HRCVecEnv(args.env, args.n_envs, seed=args.seed, episodes="train")
     venv = VecNormalize(VecMonitor(train_env), norm_obs=True, norm_reward=False, gamma=0.99)
     eval_env = HRCVectorEnv(
-        args.env, args.eval_episodes, episodes="test", episode_count=args.eval_episodes
+        args.env, args.eval_episodes, episodes=args.eval_split, episode_count=args.eval_episodes
     )
     model = build_model(args.algo, venv, args.seed, net, out, args)
     formats = ["csv"]
@@ -193,7 +201,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         writer.writerow([steps, result["success_rate"], result["mean_return"], result["wall_s"]])
         eval_file.flush()
         print(
-            f"[{result['wall_s']:7.0f} s] {steps:8d} steps: held-out success "
+            f"[{result['wall_s']:7.0f} s] {steps:8d} steps: {args.eval_split} success "
             f"{result['success_rate']:.0%}, return {result['mean_return']:.2f}",
             flush=True,
         )

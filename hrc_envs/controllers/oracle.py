@@ -3,8 +3,9 @@
 It reads everything an environment knows (``info["task"]``: the human's true state and targets,
 Pepper's state, the goals) and knows the participant's rules (:mod:`hrc_envs.envs.participant`):
 
-- **handover**: Pepper turns to face the human, drives towards it only while it is further
-  than the handover distance and not coming, presents its right hand (palm 0.85 m high, 0.3 m
+- **handover**: Pepper turns to face the human, drives towards it (to meet it halfway) while
+  it is further than ``standoff`` (and creeps closer, to 0.7 m, when the human's offer is
+  beyond its arm), presents its right hand (palm 0.85 m high, 0.3 m
   ahead) and, once the human reaches out, moves its palm onto the human's palm with
   damped-least-squares IK on its arm, hand closed.
 - **avoidance**: a dynamic window (Fox et al., 1997): of a grid of (speed, yaw rate) commands,
@@ -46,8 +47,8 @@ class OracleController:
     """The privileged controller (see the module's description).
 
     Args:
-        standoff: base-to-base distance (m) above which Pepper drives towards a human that is not
-            coming. yield_distance: (avoidance) Pepper's base keeps this far (m) from the human's
+        standoff: base-to-base distance (m) above which Pepper drives towards the human.
+            yield_distance: (avoidance) Pepper's base keeps this far (m) from the human's
             base moved on at its current velocity for the next 1.5 s. furniture_clearance:
             (avoidance) and this far from the furniture's footprints.
     """
@@ -90,13 +91,11 @@ class OracleController:
     def _handover(self, task: dict[str, Any], robot: np.ndarray, action: np.ndarray) -> None:
         history = task["human_history"]
         human = history[-1, :2]
-        velocity = (history[-1, :2] - history[-2, :2]) / task["dt"]
         away = human - robot[:2]
         dist = float(np.hypot(*away))
         unit = away / max(dist, 1e-9)
         action[1] = self._turn(robot, human)
-        coming = float(velocity @ -unit) > 0.1
-        if dist > self.standoff and not coming:
+        if dist > self.standoff:
             heading = abs(wrap(math.atan2(away[1], away[0]) - robot[2]))
             action[0] = float(np.clip((dist - self.standoff) * 2.0, 0.0, 1.0)) * max(
                 0.0, math.cos(heading)
@@ -108,7 +107,10 @@ class OracleController:
         assert self._human is not None
         palm = self._human.palm_positions(torch.as_tensor(history[-1]))[0].numpy()
         present = np.array([robot[0], robot[1], 0.85]) + np.append(0.3 * unit, 0.0)
-        offering = float(np.hypot(*(palm[:2] - robot[:2]))) < 0.7 and palm[2] > 0.7
+        out = float(np.hypot(*(palm[:2] - robot[:2])))
+        offering = out < 0.7 and palm[2] > 0.7
+        if offering and out > 0.33 and dist > 0.7:  # the offer is beyond the arm: creep closer
+            action[0] = 0.3 * max(0.0, math.cos(wrap(math.atan2(away[1], away[0]) - robot[2])))
         action[2:7] = self._reach(robot, palm if offering else present)
         action[7] = 1.0
 

@@ -24,21 +24,20 @@ class AvoidanceRewards:
     Attributes:
         progress: per step, times the decrease of Pepper's base distance to its goal (m) in that
             step (a potential difference: over an episode it sums to the distance covered).
-        clearance: per step, times minus the shortfall of the base-to-base distance below
-            ``clearance`` (m).
         success: once, when the task succeeds.
         control: per step, times minus the squared norm of the normalised robot action (alpha^R).
         collision: on a scene collision or a Pepper-caused human contact, times minus one, plus
-            the most the steps left could cost (control, ssm and clearance at their worst): a
+            the most the steps left could cost (control and ssm at their worst): a
             crash never pays.
         ssm: per step, times minus one, while the ISO/TS 15066 separation distance is violated.
 
     There is no term for the human's progress: Pepper cannot make the human faster, only not
-    block it, and the clearance term already charges that.
+    block it, and blocking it shows as ssm steps and contacts. There is no base-clearance term
+    either: the participant keeps 0.62 m between the bases on its own, so closer than that only
+    Pepper's approach brings them, which the ssm term charges and a contact ends.
     """
 
-    progress: float = 2.0
-    clearance: float = 2.0
+    progress: float = 5.0
     success: float = 10.0
     control: float = 0.01
     collision: float = 10.0
@@ -58,8 +57,7 @@ class AvoidanceEnv(HRCEnv):
     the horizon at 0.8 m/s. With the default ``human="goal"`` the human takes part
     (:mod:`hrc_envs.envs.participant`): it walks its recorded way to its stop, around Pepper and
     the furniture (its base never within 0.62 m of Pepper's), then reaches its target with arm
-    IK; ``human="blind"`` is the thesis's goal-conditioned predictor alone. Pepper and the human
-    should keep ``clearance`` (0.5 m) between their bases. A contact the human makes with a
+    IK; ``human="blind"`` is the thesis's goal-conditioned predictor alone. A contact the human makes with a
     standing Pepper is the human's (``info["contact_by"] == "human"``) and does not end the
     episode. Physics, safety figures and rendering are those of ``HRC-Handover-v0`` (see
     :class:`~hrc_envs.envs.handover.HandoverEnv`).
@@ -84,10 +82,10 @@ class AvoidanceEnv(HRCEnv):
 
     ## Rewards
 
-    Sum of ``progress`` (2 x the decrease of the base distance to the goal in the step: a
-    potential difference, so waiting costs nothing and the sum over an episode is twice the
-    distance covered), ``clearance`` (-2 x the shortfall below 0.5 m between the bases),
-    ``success`` (+10), ``control`` (-0.01 |a[:7]|^2), ``collision`` (-(10 + the worst per-step
+    Sum of ``progress`` (5 x the decrease of the base distance to the goal in the step: a
+    potential difference, so waiting costs nothing and the sum over an episode is five times the
+    distance covered; at full speed it outweighs the ssm term, at weight 2 PPO learned to stand
+    still: 5 % vs 20 % validation success after 150k steps, ``baselines/results/rl/README.md``), ``success`` (+10), ``control`` (-0.01 |a[:7]|^2), ``collision`` (-(10 + the worst per-step
     cost x the steps left): a crash never pays), ``ssm`` (-0.1 per violating step); weights
     :class:`AvoidanceRewards`, each term in ``info["reward_<term>"]``. No term depends on the
     human's own progress, which Pepper cannot influence.
@@ -122,7 +120,6 @@ class AvoidanceEnv(HRCEnv):
                                                     yields 94-97 certified ones)
     ``human_goal_tolerance``    0.1                 palm-to-target distance (m) that counts
     ``robot_goal_tolerance``    0.2                 base-to-goal distance (m) that counts
-    ``clearance``               0.5                 base-to-base clearance (m)
     ``rewards``                 AvoidanceRewards()  reward weights
     ==========================  ==================  =========================================
 
@@ -142,7 +139,6 @@ class AvoidanceEnv(HRCEnv):
     default list is 90 (``baselines/results/rl/lists.md``)."""
     REWARD_TERMS = (
         "progress",
-        "clearance",
         "success",
         "control",
         "collision",
@@ -154,14 +150,12 @@ class AvoidanceEnv(HRCEnv):
         *,
         human_goal_tolerance: float = 0.1,
         robot_goal_tolerance: float = 0.2,
-        clearance: float = 0.5,
         rewards: AvoidanceRewards | None = None,
         **kwargs: Any,
     ) -> None:
         for name, value in (
             ("human_goal_tolerance", human_goal_tolerance),
             ("robot_goal_tolerance", robot_goal_tolerance),
-            ("clearance", clearance),
         ):
             check_number(value, name, "a distance >= 0 in m", at_least=True)
         if rewards is not None and not isinstance(rewards, AvoidanceRewards):
@@ -171,7 +165,6 @@ class AvoidanceEnv(HRCEnv):
         super().__init__(**kwargs)
         self.human_goal_tolerance = float(human_goal_tolerance)
         self.robot_goal_tolerance = float(robot_goal_tolerance)
-        self.clearance = float(clearance)
         self.rewards = rewards or AvoidanceRewards()
         self._reached = False
 
@@ -222,13 +215,12 @@ class AvoidanceEnv(HRCEnv):
         self, report: SafetyReport, action: np.ndarray
     ) -> tuple[dict[str, float], bool, str | None]:
         w = self.rewards
-        robot, human, bases = self._now = self._distances()
+        robot, human, _ = self._now = self._distances()
         self._reached = self._reached or human < self.human_goal_tolerance
         failure = self._safety_failure(report)
         success = failure is None and self._reached and robot < self.robot_goal_tolerance
         terms = {
             "progress": w.progress * (self._goal_gap - robot),
-            "clearance": -w.clearance * max(0.0, self.clearance - bases),
             "success": w.success if success else 0.0,
             "control": -w.control * float(action[:7] @ action[:7]),
             "collision": -self._failure_cost(w.collision) if failure is not None else 0.0,
@@ -236,9 +228,6 @@ class AvoidanceEnv(HRCEnv):
         }
         self._goal_gap = robot
         return terms, success, failure
-
-    def _step_cost_bound(self) -> float:
-        return super()._step_cost_bound() + self.rewards.clearance * self.clearance
 
     def _task_metrics(self) -> dict[str, Any]:
         # after a step _evaluate has measured them; at reset measure here
@@ -254,5 +243,4 @@ class AvoidanceEnv(HRCEnv):
         return {
             "human_goal_tolerance": self.human_goal_tolerance,
             "robot_goal_tolerance": self.robot_goal_tolerance,
-            "clearance": self.clearance,
         }

@@ -37,7 +37,7 @@ from hrc_envs.errors import InvalidInputError, UnknownNameError
 
 __all__ = ["LIST_VERSION", "Certificate", "certified_episodes"]
 
-LIST_VERSION = 1
+LIST_VERSION = 2
 """Version of the certified lists (part of the cache key)."""
 
 _BATCH = 16

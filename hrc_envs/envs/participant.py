@@ -41,7 +41,7 @@ import torch
 
 from hrc_envs.data.synthetic.geometry import wrap
 from hrc_envs.envs.observations import ObstacleField
-from hrc_envs.episodes import Episode, segment_distance
+from hrc_envs.episodes import HANDOVER_STANDOFF, Episode, segment_distance
 from hrc_envs.kinematics.human import STATE_DIM, STATE_NAMES, standing_state
 from hrc_envs.kinematics.rotations import euler_xyz_to_matrix, matrix_to_euler_xyz
 from hrc_envs.scene import CAPTURE_X, CAPTURE_Y, HUMAN_PREFIX
@@ -85,6 +85,10 @@ class ParticipantSettings:
         reach_time: time (s) to blend the arm IK in or out.
         reencode_every: control steps between re-encodings of the predictor from the actual
             last second.
+        detour: when the way around a moving Pepper is this much longer (m) than the way it
+            blocks, the human waits for Pepper to pass instead (people give way to a robot
+            crossing their path rather than walk a long way round); around a standing Pepper
+            it walks.
     """
 
     walk_speed: float = 1.0
@@ -93,11 +97,12 @@ class ParticipantSettings:
     keep_clear: float = 0.62
     avoid_radius: float = 0.5
     furniture_clearance: float = 0.22
-    handover_distance: float = 0.8
+    handover_distance: float = HANDOVER_STANDOFF
     reach: float = 0.55
     offer_timeout: float = 5.0
     reach_time: float = 0.5
     reencode_every: int = 10
+    detour: float = 1.0
 
 
 class Intent(NamedTuple):
@@ -161,7 +166,9 @@ class HandoverIntent:
             return Intent(face=robot)
         target = robot + s.handover_distance * unit
         arrived = abs(dist - s.handover_distance) < 0.12
-        if arrived and hand_presented(world, s):
+        if self.offering and dist < s.handover_distance + 0.12:
+            target = base  # offering: hold its place (Pepper may come closer)
+        if (arrived or self.offering) and hand_presented(world, s):
             self.offered_steps += 1
             if self.offered_steps * dt > s.offer_timeout:
                 self.gave_up = True
@@ -343,17 +350,27 @@ class FloorRoutes:
         robot: np.ndarray | None = None,
         radius: float = 0.0,
         ahead: float = 0.5,
+        detour: float = math.inf,
+        on_way: bool = False,
     ) -> np.ndarray:
         """Where to head for from ``base`` on the way to ``target``: the target itself when the
         line is free (of the furniture, and of the disc of ``radius`` around ``robot``), else
         the point ``ahead`` (m) along the grid's shortest way around them (around the furniture
-        only when Pepper closes every way)."""
+        only when Pepper closes every way); ``base`` itself (wait) when the way around Pepper
+        is more than ``detour`` (m, in grid steps) longer than the way Pepper blocks.
+        ``on_way``: ``base`` is on the recorded way and ``target`` further along it, so the
+        line is free of the furniture (the recorded participant walked it, if closer to the
+        furniture than the grid's clearance)."""
         blocked = robot is not None and segment_distance(robot[None], base, target) < radius
-        if not blocked and self.clear_line(base, target):
+        if not blocked and (on_way or self.clear_line(base, target)):
             return target
         route = self._route(base, target, robot if blocked else None, radius)
-        if route is None and blocked:
-            route = self._route(base, target, None, radius)
+        if blocked:
+            direct = self._route(base, target, None, radius)
+            if route is None:
+                route = direct
+            elif direct is not None and len(route) > len(direct) + detour / self.spacing:
+                return base  # around Pepper is a long way: wait for it to pass
         if route is None:
             return target
         centres = self.centres.reshape(-1, 2)
@@ -444,6 +461,16 @@ class Participant:
         self._path_progress = k
         return path[k]
 
+    def _on_way(self, intent: Intent) -> bool:
+        """Whether the base is within 0.25 m of its recorded way just behind the carrot."""
+        if intent.path is None or len(intent.path) < 2:
+            return False
+        path, k = intent.path, max(1, self._path_progress)
+        point = self.base[None]
+        return any(
+            segment_distance(point, path[j - 1], path[j]) < 0.25 for j in range(max(1, k - 8), k + 1)
+        )
+
     def _plan_step(self) -> tuple[np.ndarray, float, np.ndarray]:
         """(next base xy, next heading, the predictor's goal [6]) for the coming step."""
         assert self.world is not None and self.intent is not None
@@ -457,8 +484,14 @@ class Participant:
             to_goal = np.asarray(intent.base, dtype=float) - self.base
             remaining = float(np.hypot(*to_goal))
             nearby = float(np.hypot(*(robot - self.base))) < 1.5
+            passing = float(np.hypot(*world.robot_velocity()[:2])) > 0.1
             waypoint = self.routes.waypoint(
-                self.base, carrot, robot if nearby else None, s.keep_clear + 0.1
+                self.base,
+                carrot,
+                robot if nearby else None,
+                s.keep_clear + 0.1,
+                detour=s.detour if passing else math.inf,
+                on_way=self._on_way(intent),
             )
             delta = waypoint - self.base
             dist = float(np.hypot(*delta))
