@@ -468,7 +468,8 @@ class Participant:
         path, k = intent.path, max(1, self._path_progress)
         point = self.base[None]
         return any(
-            segment_distance(point, path[j - 1], path[j]) < 0.25 for j in range(max(1, k - 8), k + 1)
+            segment_distance(point, path[j - 1], path[j]) < 0.25
+            for j in range(max(1, k - 8), k + 1)
         )
 
     def _plan_step(self) -> tuple[np.ndarray, float, np.ndarray]:
