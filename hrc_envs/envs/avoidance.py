@@ -188,7 +188,8 @@ class AvoidanceEnv(HRCEnv):
     def _human_goal(self) -> np.ndarray:
         return self._target
 
-    def _human_intent(self, episode: Episode) -> Any:
+    def _human_intent(self, episode: Episode, settings: Any) -> Any:
+        del settings
         return reach_intent(episode)
 
     def _distances(self) -> tuple[float, float, float]:

@@ -28,7 +28,6 @@ from hrc_envs.envs.humans import (
     HUMAN_CONTROLLERS,
     HumanController,
     OptimizedHuman,
-    ParticipantHuman,
     PredictorSpec,
     check_state,
     make_human,
@@ -460,8 +459,7 @@ class HRCEnv(gym.Env[np.ndarray | dict[str, np.ndarray], np.ndarray]):
         self._keypoint_velocity[:] = (self._keypoints - previous) / self.dt
         self._human.reset(episode, self.horizon)
         self._reset_task(episode)
-        if isinstance(self._human, ParticipantHuman):
-            self._human.bind(world, self._human_intent(episode), episode, self._obstacles)
+        self._human.bind(world, self._human_intent, episode, self._obstacles)
         self._forecast, self._forecast_step = None, -1
         if self.render_mode == "human":
             self._renderer.show(world.model, world.data)
@@ -606,10 +604,7 @@ class HRCEnv(gym.Env[np.ndarray | dict[str, np.ndarray], np.ndarray]):
         if self._goal_override is not None:
             return self._goal_override
         if self._goal_step != self._t:
-            if isinstance(self._human, ParticipantHuman):
-                self._goal = self._human.next_goal()
-            else:
-                self._goal = self._human_goal()
+            self._goal = self._human.next_goal(self._human_goal())
             self._goal_step = self._t
         return self._goal
 
@@ -854,8 +849,9 @@ class HRCEnv(gym.Env[np.ndarray | dict[str, np.ndarray], np.ndarray]):
         """The ``blind`` human's goal ``[6]`` (palm target, base target) this step."""
         raise NotImplementedError
 
-    def _human_intent(self, episode: Episode) -> Any:
-        """The ``goal`` human's intent for ``episode`` (:mod:`hrc_envs.envs.participant`)."""
+    def _human_intent(self, episode: Episode, settings: Any) -> Any:
+        """The ``goal`` human's intent for ``episode``, a participant with ``settings``
+        (:mod:`hrc_envs.envs.participant`)."""
         raise NotImplementedError
 
     def _task_observation(

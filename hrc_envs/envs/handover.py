@@ -248,8 +248,8 @@ class HandoverEnv(HRCEnv):
     def _human_goal(self) -> np.ndarray:
         return self._handover_goal()
 
-    def _human_intent(self, episode: Episode) -> Any:
-        return HandoverIntent(self._human.participant.settings)
+    def _human_intent(self, episode: Episode, settings: Any) -> Any:
+        return HandoverIntent(settings)
 
     def _task_observation(
         self, views: dict[str, np.ndarray], x: float, y: float, c: float, s: float

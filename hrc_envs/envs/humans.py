@@ -189,6 +189,17 @@ class HumanController(abc.ABC):
         self.horizon = int(horizon)
         self.t = 0
 
+    def bind(self, world: Any, make_intent: Any, episode: Episode, obstacles: Any) -> None:
+        """Called by the environment after :meth:`reset` with its world, the task's intent
+        maker (``make_intent(episode, settings)``, :mod:`hrc_envs.envs.participant`) and the
+        furniture; a human that takes part uses them, the others ignore them."""
+        del world, make_intent, episode, obstacles
+
+    def next_goal(self, task_goal: np.ndarray) -> np.ndarray:
+        """The goal ``[6]`` the human is stepped with next: the task's, unless the human plans
+        its own."""
+        return task_goal
+
     @abc.abstractmethod
     def step(self, goal: np.ndarray | None) -> np.ndarray:
         """The next human state ``[66]`` (float64); ``goal [6]`` is the task's current goal."""
@@ -558,12 +569,14 @@ class ParticipantHuman(GoalHuman):
         super().reset(episode, horizon)
         self._frames = np.array(episode.history, dtype=float)
 
-    def bind(self, world: Any, intent: Any, episode: Episode, obstacles: Any) -> None:
-        """Start the participant in ``world`` with the task's ``intent`` (after :meth:`reset`)."""
+    def bind(self, world: Any, make_intent: Any, episode: Episode, obstacles: Any) -> None:
+        """Start the participant in ``world`` with the task's intent (after :meth:`reset`)."""
+        intent = make_intent(episode, self.participant.settings)
         self.participant.reset(world, intent, episode, obstacles)
 
-    def next_goal(self) -> np.ndarray:
-        """The predictor's goal ``[6]`` for the coming step."""
+    def next_goal(self, task_goal: np.ndarray) -> np.ndarray:
+        """The goal ``[6]`` the participant plans for the coming step (not the task's)."""
+        del task_goal
         return self.participant.predictor_goal()
 
     def step(self, goal: np.ndarray | None) -> np.ndarray:

@@ -146,8 +146,7 @@ class PickHandoverEnv(HRCEnv):
     def _human_goal(self) -> np.ndarray:
         return self._handover_goal() if self._picked else self._pick_goal
 
-    def _human_intent(self, episode: Episode) -> Any:
-        settings = self._human.participant.settings
+    def _human_intent(self, episode: Episode, settings: Any) -> Any:
         return PickThenHandoverIntent(reach_intent(episode), HandoverIntent(settings))
 
     def _task_observation(
