@@ -53,3 +53,34 @@ def test_the_participant_keeps_clear_of_a_standing_pepper_and_pepper_does_not_wi
         info, gaps = _play(env, i)  # Pepper stands, arm down, for the whole episode
         assert min(gaps) >= keep_clear - 1e-6, (task, i, min(gaps))
         assert info["failure"] == "timeout" and not info["is_success"], (task, i)
+
+
+@pytest.mark.parametrize("task", ["avoidance", "pick_handover"])
+def test_participant_placement_keeps_pepper_off_the_humans_way(task):
+    """Pepper's start (and avoidance goal) keep ``path_clearance`` from the human's way to its
+    goal, and the human's part fits in the horizon at ``walk_pace`` (pick-handover: the way back
+    to Pepper too)."""
+    from pathlib import Path
+
+    from hrc_envs.data.synthetic import default_dataset
+    from hrc_envs.episodes import (
+        FPS,
+        HANDOVER_STANDOFF,
+        PARTICIPANT_PLACEMENT,
+        _split_recordings,
+        iter_episodes,
+    )
+
+    place = PARTICIPANT_PLACEMENT
+    recordings = _split_recordings(str(Path(default_dataset()).resolve()), "val")
+    stream = iter_episodes(task, recordings, 0, horizon=DEFAULT_HORIZON, placement=place)
+    for _, ep in zip(range(12), stream, strict=False):
+        way = np.concatenate([ep.history[-1:, :2], ep.future[: ep.human_goal_frame + 1, :2]])
+        ends = [ep.robot_start[:2]] + ([ep.robot_goal] if task == "avoidance" else [])
+        for end in ends:
+            assert np.hypot(*(way - end).T).min() >= place.path_clearance
+        walk = np.linalg.norm(np.diff(way, axis=0), axis=1).sum() / place.walk_pace + 1.5
+        if task == "pick_handover":
+            back = float(np.hypot(*(way[-1] - ep.robot_start[:2]))) - HANDOVER_STANDOFF
+            walk += max(0.0, back) / place.walk_pace + 1.5
+        assert walk <= DEFAULT_HORIZON / FPS
