@@ -306,21 +306,24 @@ def test_failure_contacts_leave_out_the_allowed_hand_to_hand_contact():
             )
         ],
     )  # fmt: skip
-    assert handover._safety_failure(report) == "human_contact"
-    assert handover._failure_contacts("human_contact", report) == ["torso-rElbow"]
-    assert avoidance._failure_contacts("human_contact", report) == [
+    assert handover.task.safety_failure(report) == "human_contact"
+    assert handover.task.failure_contacts("human_contact", report) == ["torso-rElbow"]
+    assert avoidance.task.failure_contacts("human_contact", report) == [
         "r_wrist-rWrist",
         "torso-rElbow",
     ]
     only_hands = report._replace(human_contacts=(("r_gripper", "lWrist"), ("r_wrist", "rElbow")))
-    assert handover._safety_failure(only_hands) is None
-    assert avoidance._safety_failure(only_hands) == "human_contact"
+    assert handover.task.safety_failure(only_hands) is None
+    assert avoidance.task.safety_failure(only_hands) == "human_contact"
     # a contact the human makes with a standing Pepper is the human's, not a failure
     standing = report._replace(robot_speed=0.0)
-    assert handover._safety_failure(standing) is None
-    assert handover._contact_by(standing) == "human" and handover._contact_by(report) == "robot"
-    assert handover._contact_by(report._replace(human_contacts=())) is None
-    assert handover._failure_contacts("timeout", report) == []
+    assert handover.task.safety_failure(standing) is None
+    assert (
+        handover.task.contact_by(standing) == "human"
+        and handover.task.contact_by(report) == "robot"
+    )
+    assert handover.task.contact_by(report._replace(human_contacts=())) is None
+    assert handover.task.failure_contacts("timeout", report) == []
 
 
 def test_a_rollout_names_the_bodies_that_touched_when_it_failed():

@@ -78,9 +78,9 @@ def test_the_human_agents_goal_drives_the_goal_conditioned_human():
     env = _factory("handover", "goal")()
     env.reset(seed=0)
     env.step({"robot": np.zeros(8), "human": np.array([0.5, 0.0, 0.0, 0.2, 0.0])})
-    goal = env.env._current_goal()
+    goal = env.env.next_human_goal()
     base = env.env.world.data.xpos[env.env.world.human_base_body]
-    heading = env.env._human_heading()
+    heading = env.env.human_heading()
     assert goal[2] == pytest.approx(1.0)
     assert np.linalg.norm(goal[3:5] - base[:2]) == pytest.approx(0.2, abs=0.06)
     assert float((goal[:2] - base[:2]) @ heading) > 0.3

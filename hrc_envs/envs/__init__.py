@@ -5,9 +5,12 @@
   (:mod:`~hrc_envs.envs.safety`).
 - Human controllers by name (:data:`HUMAN_CONTROLLERS`: ``replay``, ``forecast``, ``goal``,
   ``optimized``; :mod:`~hrc_envs.envs.humans`).
+- Tasks as public objects over the world (:mod:`~hrc_envs.envs.tasks`): :class:`Task`,
+  :class:`HandoverTask`, :class:`AvoidanceTask`, :class:`PickHandoverTask`; each env drives one
+  (``env.task``).
 - Gymnasium tasks: :class:`HandoverEnv` (``HRC-Handover-v0``), :class:`AvoidanceEnv`
-  (``HRC-Avoidance-v0``), :class:`PickHandoverEnv` (``HRC-PickHandover-v0``); ids registered by
-  :func:`register_envs`.
+  (``HRC-Avoidance-v0``), :class:`PickHandoverEnv` (``HRC-PickHandover-v0``), thin bindings of
+  :class:`HRCEnv` to their task; ids registered by :func:`register_envs`.
 - PettingZoo: :class:`HRCParallelEnv`, :func:`parallel_env`, :func:`aec_env`
   (:mod:`~hrc_envs.envs.parallel`).
 """
@@ -23,9 +26,11 @@ _EXPORTS = {
     "ACTION_DIM": "hrc_envs.envs.base",
     "AvoidanceEnv": "hrc_envs.envs.avoidance",
     "AvoidanceRewards": "hrc_envs.envs.avoidance",
+    "AvoidanceTask": "hrc_envs.envs.tasks",
     "CONTROL_DT": "hrc_envs.envs.world",
     "DEFAULT_HORIZON": "hrc_envs.envs.base",
     "ENV_IDS": "hrc_envs.envs.registration",
+    "Evaluation": "hrc_envs.envs.tasks",
     "HISTORY_FRAMES": "hrc_envs.envs.base",
     "HRCEnv": "hrc_envs.envs.base",
     "HRCParallelEnv": "hrc_envs.envs.parallel",
@@ -33,14 +38,18 @@ _EXPORTS = {
     "HUMAN_KEYPOINTS": "hrc_envs.envs.observations",
     "HandoverEnv": "hrc_envs.envs.handover",
     "HandoverRewards": "hrc_envs.envs.handover",
+    "HandoverTask": "hrc_envs.envs.tasks",
     "HumanController": "hrc_envs.envs.humans",
     "ObjectEvents": "hrc_envs.envs.world",
+    "ObjectSetup": "hrc_envs.envs.tasks",
     "ObsField": "hrc_envs.envs.observations",
     "PickHandoverEnv": "hrc_envs.envs.pick_handover",
     "PickHandoverRewards": "hrc_envs.envs.pick_handover",
+    "PickHandoverTask": "hrc_envs.envs.tasks",
     "SSMParameters": "hrc_envs.envs.safety",
     "SUBSTEPS": "hrc_envs.envs.world",
     "SafetyReport": "hrc_envs.envs.safety",
+    "Task": "hrc_envs.envs.tasks",
     "World": "hrc_envs.envs.world",
     "aec_env": "hrc_envs.envs.parallel",
     "compiled_scene": "hrc_envs.envs.world",
@@ -70,17 +79,23 @@ __all__ = [
     "SUBSTEPS",
     "AvoidanceEnv",
     "AvoidanceRewards",
+    "AvoidanceTask",
+    "Evaluation",
     "HRCEnv",
     "HRCParallelEnv",
     "HandoverEnv",
     "HandoverRewards",
+    "HandoverTask",
     "HumanController",
     "ObjectEvents",
+    "ObjectSetup",
     "ObsField",
     "PickHandoverEnv",
     "PickHandoverRewards",
+    "PickHandoverTask",
     "SSMParameters",
     "SafetyReport",
+    "Task",
     "World",
     "aec_env",
     "compiled_scene",

@@ -1,47 +1,14 @@
-"""``HRC-Avoidance-v0``: human and robot cross paths on their way to their goals."""
+"""``HRC-Avoidance-v0``: human and robot cross paths on their way to their goals (the
+Gymnasium binding of :class:`~hrc_envs.envs.tasks.AvoidanceTask`)."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Any
 
-import numpy as np
-
 from hrc_envs.envs.base import HRCEnv
-from hrc_envs.envs.observations import ObsField
-from hrc_envs.envs.participant import reach_intent
-from hrc_envs.envs.safety import SafetyReport
-from hrc_envs.episodes import Episode
-from hrc_envs.errors import InvalidInputError, check_number
+from hrc_envs.envs.tasks.avoidance import AvoidanceRewards, AvoidanceTask
 
 __all__ = ["AvoidanceEnv", "AvoidanceRewards"]
-
-
-@dataclass(frozen=True)
-class AvoidanceRewards:
-    """Weights of the avoidance reward terms (each reported as ``info["reward_<term>"]``).
-
-    Attributes:
-        progress: per step, times the decrease of Pepper's base distance to its goal (m) in that
-            step (a potential difference: over an episode it sums to the distance covered).
-        success: once, when the task succeeds.
-        control: per step, times minus the squared norm of the normalised robot action (alpha^R).
-        collision: on a scene collision or a Pepper-caused human contact, times minus one, plus
-            the most the steps left could cost (control and ssm at their worst): a
-            crash never pays.
-        ssm: per step, times minus one, while the ISO/TS 15066 separation distance is violated.
-
-    There is no term for the human's progress: Pepper cannot make the human faster, only not
-    block it, and blocking it shows as ssm steps and contacts. There is no base-clearance term
-    either: the participant keeps 0.62 m between the bases on its own, so closer than that only
-    Pepper's approach brings them, which the ssm term charges and a contact ends.
-    """
-
-    progress: float = 5.0
-    success: float = 10.0
-    control: float = 0.01
-    collision: float = 10.0
-    ssm: float = 0.1
 
 
 class AvoidanceEnv(HRCEnv):
@@ -60,7 +27,9 @@ class AvoidanceEnv(HRCEnv):
     IK; ``human="blind"`` is the thesis's goal-conditioned predictor alone. A contact the human makes with a
     standing Pepper is the human's (``info["contact_by"] == "human"``) and does not end the
     episode. Physics, safety figures and rendering are those of ``HRC-Handover-v0`` (see
-    :class:`~hrc_envs.envs.handover.HandoverEnv`).
+    :class:`~hrc_envs.envs.handover.HandoverEnv`). The task is the public
+    :class:`~hrc_envs.envs.tasks.AvoidanceTask` object ``env.task`` (``env.rewards``,
+    ``env.human_goal_tolerance`` and ``env.robot_goal_tolerance`` are its).
 
     ## Action Space
 
@@ -128,22 +97,11 @@ class AvoidanceEnv(HRCEnv):
     * v0: initial version.
     """
 
-    TASK = "avoidance"
-    TASK_FIELDS = (
-        ObsField("robot_goal", 2, "Pepper's base goal, robot frame (m)"),
-        ObsField("human_goal", 3, "the human's right-palm target, robot frame (m)"),
-        ObsField("human_reached", 1, "1 once the human's palm has reached its target, else 0"),
-    )
+    TASK_CLASS = AvoidanceTask
+    task: AvoidanceTask
     EPISODE_COUNT = 90
     """The held-out split yields 94-97 certified avoidance episodes (list seeds 0, 1): the
     default list is 90 (``baselines/results/rl/lists.md``)."""
-    REWARD_TERMS = (
-        "progress",
-        "success",
-        "control",
-        "collision",
-        "ssm",
-    )
 
     def __init__(
         self,
@@ -153,95 +111,27 @@ class AvoidanceEnv(HRCEnv):
         rewards: AvoidanceRewards | None = None,
         **kwargs: Any,
     ) -> None:
-        for name, value in (
-            ("human_goal_tolerance", human_goal_tolerance),
-            ("robot_goal_tolerance", robot_goal_tolerance),
-        ):
-            check_number(value, name, "a distance >= 0 in m", at_least=True)
-        if rewards is not None and not isinstance(rewards, AvoidanceRewards):
-            raise InvalidInputError(
-                f"rewards must be an AvoidanceRewards, got {type(rewards).__name__}"
-            )
-        super().__init__(**kwargs)
-        self.human_goal_tolerance = float(human_goal_tolerance)
-        self.robot_goal_tolerance = float(robot_goal_tolerance)
-        self.rewards = rewards or AvoidanceRewards()
-        self._reached = False
+        task = AvoidanceTask(
+            human_goal_tolerance=human_goal_tolerance,
+            robot_goal_tolerance=robot_goal_tolerance,
+            rewards=rewards,
+        )
+        super().__init__(task, **kwargs)
 
-    def _check_episode_list(self, episode_list: Any) -> tuple[Episode, ...]:
-        episodes = super()._check_episode_list(episode_list)
-        for i, ep in enumerate(episodes):
-            if ep.robot_goal is None or ep.human_goal is None or ep.human_goal_frame is None:
-                raise InvalidInputError(
-                    f"episode_list[{i}] has no robot_goal / human_goal; avoidance episodes need both"
-                )
-        return episodes
+    @property
+    def human_goal_tolerance(self) -> float:
+        """Palm-to-target distance that counts (m; ``env.task.human_goal_tolerance``)."""
+        return self.task.human_goal_tolerance
 
-    def _reset_task(self, episode: Episode) -> None:
-        assert episode.human_goal is not None and episode.human_goal_frame is not None
-        self._reached = False
-        assert self.world is not None and episode.robot_goal is not None
-        self._goal_gap = float(np.hypot(*(self.world.robot_state()[:2] - episode.robot_goal)))
-        frame = min(episode.human_goal_frame, len(episode.future) - 1)
-        self._target = np.concatenate([episode.human_goal, episode.future[frame, :3]])
+    @human_goal_tolerance.setter
+    def human_goal_tolerance(self, value: float) -> None:
+        self.task.human_goal_tolerance = float(value)
 
-    def _human_goal(self) -> np.ndarray:
-        return self._target
+    @property
+    def robot_goal_tolerance(self) -> float:
+        """Base-to-goal distance that counts (m; ``env.task.robot_goal_tolerance``)."""
+        return self.task.robot_goal_tolerance
 
-    def _human_intent(self, episode: Episode, settings: Any) -> Any:
-        del settings
-        return reach_intent(episode)
-
-    def _distances(self) -> tuple[float, float, float]:
-        assert self.world is not None and self.episode is not None
-        world, ep = self.world, self.episode
-        state = world.robot_state()
-        robot = float(np.hypot(*(state[:2] - ep.robot_goal)))
-        palm = world.data.site_xpos[world.human_palm_site] - self._target[:3]
-        human = float(np.sqrt(palm @ palm))
-        base = world.data.xpos[world.human_base_body][:2] - state[:2]
-        return robot, human, float(np.hypot(*base))
-
-    def _task_observation(
-        self, views: dict[str, np.ndarray], x: float, y: float, c: float, s: float
-    ) -> None:
-        assert self.episode is not None and self.episode.robot_goal is not None
-        gx, gy = self.episode.robot_goal
-        views["robot_goal"][:] = (c * (gx - x) + s * (gy - y), -s * (gx - x) + c * (gy - y))
-        tx, ty, tz = self._target[:3]
-        views["human_goal"][:] = (c * (tx - x) + s * (ty - y), -s * (tx - x) + c * (ty - y), tz)
-        views["human_reached"][0] = float(self._reached)
-
-    def _evaluate(
-        self, report: SafetyReport, action: np.ndarray
-    ) -> tuple[dict[str, float], bool, str | None]:
-        w = self.rewards
-        robot, human, _ = self._now = self._distances()
-        self._reached = self._reached or human < self.human_goal_tolerance
-        failure = self._safety_failure(report)
-        success = failure is None and self._reached and robot < self.robot_goal_tolerance
-        terms = {
-            "progress": w.progress * (self._goal_gap - robot),
-            "success": w.success if success else 0.0,
-            "control": -w.control * float(action[:7] @ action[:7]),
-            "collision": -self._failure_cost(w.collision) if failure is not None else 0.0,
-            "ssm": -w.ssm if report.ssm_violation else 0.0,
-        }
-        self._goal_gap = robot
-        return terms, success, failure
-
-    def _task_metrics(self) -> dict[str, Any]:
-        # after a step _evaluate has measured them; at reset measure here
-        robot, human, bases = self._distances() if self._t == 0 else self._now
-        return {
-            "robot_goal_distance": robot,
-            "human_goal_distance": human,
-            "base_distance": bases,
-            "human_reached": self._reached,
-        }
-
-    def _task_extra(self) -> dict[str, Any]:
-        return {
-            "human_goal_tolerance": self.human_goal_tolerance,
-            "robot_goal_tolerance": self.robot_goal_tolerance,
-        }
+    @robot_goal_tolerance.setter
+    def robot_goal_tolerance(self, value: float) -> None:
+        self.task.robot_goal_tolerance = float(value)

@@ -2,8 +2,14 @@
 
 It owns the episode list, the :class:`~hrc_envs.envs.world.World` per chair layout and participant,
 the human controller, the action checks and scaling, the common observation fields, rendering and
-the ``info`` dictionary. A task subclass adds its observation fields, its human goal, its reward
-terms and its success test (see :mod:`hrc_envs.envs.handover` for the manual of the shared parts).
+the ``info`` dictionary, and composes one task object (:class:`~hrc_envs.envs.tasks.Task`,
+``env.task``) that decides the rest: the episode's object, the task's observation fields, the
+human's goal and intent, the reward terms, success and failure. A Gymnasium class
+(:class:`~hrc_envs.envs.handover.HandoverEnv`, ...) binds the env to its task (see
+:mod:`hrc_envs.envs.handover` for the manual of the shared parts). The vector env and the
+PettingZoo env drive an :class:`HRCEnv` through its public methods only (:meth:`HRCEnv.check_action`,
+:meth:`HRCEnv.next_human_goal`, :meth:`HRCEnv.set_human_goal`, :meth:`HRCEnv.human_heading`,
+:attr:`HRCEnv.human_keypoints`, ...).
 """
 
 from __future__ import annotations
@@ -43,6 +49,7 @@ from hrc_envs.envs.observations import (
 )
 from hrc_envs.envs.rendering import WorldRenderer, has_display
 from hrc_envs.envs.safety import SafetyReport, SSMParameters
+from hrc_envs.envs.tasks.base import CONTACT_SPEED, Task, human_heading
 from hrc_envs.envs.world import CONTROL_DT, World, _offsets_key, compiled_scene
 from hrc_envs.episodes import SPLITS, Episode
 from hrc_envs.errors import HrcEnvsError, InvalidInputError, UnknownNameError, check_number
@@ -51,7 +58,14 @@ from hrc_envs.kinematics.pepper import ARM_JOINTS
 from hrc_envs.predict.base import MotionPredictor
 from hrc_envs.scene import HUMAN_PREFIX, LAYOUTS, footprints
 
-__all__ = ["ACTION_DIM", "ACTION_SCALE", "DEFAULT_HORIZON", "HISTORY_FRAMES", "HRCEnv"]
+__all__ = [
+    "ACTION_DIM",
+    "ACTION_SCALE",
+    "CONTACT_SPEED",
+    "DEFAULT_HORIZON",
+    "HISTORY_FRAMES",
+    "HRCEnv",
+]
 
 DEFAULT_HORIZON = 160
 """Default episode length in control steps (8 s: time for Pepper at 0.55 m/s to cross the
@@ -69,15 +83,6 @@ ACTION_SCALE = np.array([0.55, 1.0, *([ARM_ACTION_SCALE] * 5)])
 """What an action of 1 means, per entry ``[7]``: forward speed 0.55 m/s (Pepper's limit), yaw
 rate 1 rad/s (its limit), the five arm joint velocities :data:`ARM_ACTION_SCALE` rad/s; the
 eighth entry (the hand) is a switch. Every controller converts with this."""
-CONTACT_SPEED = 0.05
-"""A human contact is Pepper's failure only while Pepper's closest geom moves towards the human
-faster than this (m/s). ISO/TS 15066's speed-and-separation monitoring asks the robot to be at
-standstill when the separation runs out; a human who walks or reaches into a Pepper that is
-standing (or backing away) caused the contact. Such a contact does not end the episode; it is
-reported as ``info["contact_by"] == "human"``."""
-_HANDOVER_BODIES = ("rWrist", "lWrist", "rElbow", "lElbow")
-"""The avatar's hands and forearms (the elbow bodies carry the forearm geoms): where Pepper's
-hand may touch the human in a handover."""
 ACTION_TOLERANCE = 1e-6
 """Actions within this of [-1, 1] are clipped; further out is an error."""
 _MAX_WORLDS = 24
@@ -105,24 +110,39 @@ def _did_you_mean(name: str, valid: Sequence[str]) -> str:
 class HRCEnv(gym.Env[np.ndarray | dict[str, np.ndarray], np.ndarray]):
     """Base of the HRC task environments (not registered itself; see the task classes' manuals).
 
-    Subclasses set :attr:`TASK`, :attr:`TASK_FIELDS`, :attr:`REWARD_TERMS`, and implement
-    :meth:`_human_goal`, :meth:`_task_observation`, :meth:`_evaluate` (and optionally
-    :meth:`_object_setup`, :meth:`_task_state`).
+    A subclass binds it to a task class: it sets :attr:`TASK_CLASS` (the class attributes
+    :attr:`TASK`, :attr:`TASK_FIELDS`, :attr:`REWARD_TERMS`, :attr:`ALLOW_HAND_CONTACT` and the
+    observation layout follow from it) and passes an instance, built from its own arguments, as
+    the first argument of ``HRCEnv.__init__``.
+
+    Attributes:
+        task: the task object (:class:`~hrc_envs.envs.tasks.Task`) this env drives.
+        world, episode, episode_index: the current world, episode and its index (None before
+            the first reset).
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array", "human"], "render_fps": 20}
+    TASK_CLASS: ClassVar[type[Task]]
+    """The task this env class drives (:mod:`hrc_envs.envs.tasks`)."""
     TASK: ClassVar[str]
+    """The task's name (``TASK_CLASS.NAME``)."""
     TASK_FIELDS: ClassVar[tuple[ObsField, ...]] = ()
     REWARD_TERMS: ClassVar[tuple[str, ...]] = ()
     ALLOW_HAND_CONTACT: ClassVar[bool] = False
-    EPISODE_COUNT: ClassVar[int] = 100
-    """Episodes in the default list (``episode_count=None``)."""
     """Whether Pepper's hand touching the human's hands and forearms is allowed (handover
     tasks: the hands meet, and a grasp may brush the giver's forearm)."""
+    EPISODE_COUNT: ClassVar[int] = 100
+    """Episodes in the default list (``episode_count=None``)."""
     OBS_MODES: ClassVar[tuple[str, ...]] = ("flat", "dict")
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
+        task = cls.__dict__.get("TASK_CLASS")
+        if task is not None:
+            cls.TASK = task.NAME
+            cls.TASK_FIELDS = task.FIELDS
+            cls.REWARD_TERMS = task.REWARD_TERMS
+            cls.ALLOW_HAND_CONTACT = task.ALLOW_HAND_CONTACT
         cls.OBSERVATION_FIELDS = (*COMMON_FIELDS, *cls.TASK_FIELDS, *TIME_FIELDS)
         cls.OBSERVATION_LAYOUT = layout_of(cls.OBSERVATION_FIELDS)
         cls.OBSERVATION_SIZE = sum(f.size for f in cls.OBSERVATION_FIELDS)
@@ -133,6 +153,8 @@ class HRCEnv(gym.Env[np.ndarray | dict[str, np.ndarray], np.ndarray]):
 
     def __init__(
         self,
+        task: Task,
+        /,
         *,
         human: str = "goal",
         layout: str | None = None,
@@ -222,6 +244,17 @@ class HRCEnv(gym.Env[np.ndarray | dict[str, np.ndarray], np.ndarray]):
             raise InvalidInputError(
                 f"ssm must be an SSMParameters or None, got {type(ssm).__name__}"
             )
+        task_class = getattr(type(self), "TASK_CLASS", None)
+        if task_class is None:
+            raise HrcEnvsError(
+                "HRCEnv is the shared base; make HandoverEnv, AvoidanceEnv, PickHandoverEnv or a "
+                "subclass that sets TASK_CLASS"
+            )
+        if not isinstance(task, task_class):
+            raise InvalidInputError(
+                f"{type(self).__name__} drives a {task_class.__name__}, got {type(task).__name__}"
+            )
+        self.task: Task = task
         self.human_name = human
         self.layout = layout
         self.horizon = int(horizon)
@@ -338,6 +371,8 @@ class HRCEnv(gym.Env[np.ndarray | dict[str, np.ndarray], np.ndarray]):
                 raise InvalidInputError(
                     f"episode_list[{i}].history must be [k >= 2, {STATE_DIM}], got {ep.history.shape}"
                 )
+        for i, ep in enumerate(episodes):
+            self.task.check_episode(i, ep)
         return episodes
 
     def _get_predictor(self, kind: str) -> MotionPredictor:
@@ -361,6 +396,82 @@ class HRCEnv(gym.Env[np.ndarray | dict[str, np.ndarray], np.ndarray]):
     def predictor(self) -> MotionPredictor | None:
         """The human predictor in use (None for a replay human without forecasts)."""
         return self._predictor
+
+    @property
+    def rewards(self) -> Any:
+        """The task's reward weights (``env.task.rewards``, e.g. a :class:`HandoverRewards`)."""
+        return self.task.rewards
+
+    @rewards.setter
+    def rewards(self, value: Any) -> None:
+        self.task.rewards = value
+
+    @property
+    def human_keypoints(self) -> np.ndarray:
+        """The avatar's keypoints :data:`~hrc_envs.envs.observations.HUMAN_KEYPOINTS` now,
+        ``[6, 3]`` world frame (m; a copy)."""
+        return self._keypoints.copy()
+
+    @property
+    def human_keypoint_velocities(self) -> np.ndarray:
+        """Their velocities ``[6, 3]`` (m/s, finite differences over the last step; a copy)."""
+        return self._keypoint_velocity.copy()
+
+    def human_heading(self) -> tuple[float, float]:
+        """The avatar's unit heading (x, y) on the floor (its base's local -y axis)."""
+        if self.world is None:
+            raise HrcEnvsError("call reset() before human_heading()")
+        return human_heading(self.world)
+
+    def next_human_goal(self) -> np.ndarray:
+        """The goal ``[6]`` (palm target, base target, world, m) the human predictor gets in the
+        next step: the one :meth:`set_human_goal` gave, else the human controller's from the
+        task's goal (:meth:`~hrc_envs.envs.tasks.Task.human_goal`); computed once per step."""
+        if self.world is None:
+            raise HrcEnvsError("call reset() before next_human_goal()")
+        if self._goal_override is not None:
+            return self._goal_override
+        if self._goal_step != self._t:
+            self._goal = self._human.next_goal(self.task.human_goal())
+            self._goal_step = self._t
+        return self._goal
+
+    def set_human_goal(self, goal: Any) -> None:
+        """Replace the task's human goal ``[6]`` until the next reset (the PettingZoo human
+        agent's goal action); None gives it back to the task."""
+        self._goal_override = None if goal is None else np.asarray(goal, dtype=float)
+
+    def check_action(self, action: Any) -> np.ndarray:
+        """``action`` as a float64 ``[8]`` array clipped to [-1, 1] (see the manual's Action
+        Space); the env is not changed.
+
+        Raises:
+            InvalidInputError: wrong shape, NaN/inf, or a value beyond [-1, 1] by more than
+                :data:`ACTION_TOLERANCE`.
+        """
+        valid = (
+            f"a ({ACTION_DIM},) array in [-1, 1]: forward speed, yaw rate, the five right-arm joint "
+            f"velocities ({', '.join(ARM_JOINTS)}), hand (>= 0 closed/hold, < 0 open)"
+        )
+        try:
+            a = np.array(action, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise InvalidInputError(f"action must be {valid}; got {action!r}") from None
+        if a.shape != (ACTION_DIM,):
+            raise InvalidInputError(f"action must be {valid}; got shape {a.shape}")
+        largest = float(np.abs(a).max())
+        if not largest <= 1.0:  # NaN compares False
+            if not math.isfinite(largest):
+                bad = np.flatnonzero(~np.isfinite(a)).tolist()
+                raise InvalidInputError(f"action has NaN/inf at index {bad}; it must be {valid}")
+            if largest > 1.0 + ACTION_TOLERANCE:
+                bad = np.flatnonzero(np.abs(a) > 1.0 + ACTION_TOLERANCE).tolist()
+                raise InvalidInputError(
+                    f"action out of range at index {bad} ({a[bad].tolist()}); the valid range is "
+                    f"[-1, 1] per element (scaled by Pepper's limits)"
+                )
+            np.clip(a, -1.0, 1.0, out=a)
+        return a
 
     def set_human_controls(self, controls: Any) -> None:
         """Give the ``optimized`` human its controls ``u [k, C]`` for the next k steps.
@@ -392,7 +503,7 @@ class HRCEnv(gym.Env[np.ndarray | dict[str, np.ndarray], np.ndarray]):
         history = torch.as_tensor(self._history_window(), dtype=dtype)[None]
         goal = None
         if model.takes_goal:
-            goal = torch.as_tensor(self._current_goal(), dtype=dtype)[None]
+            goal = torch.as_tensor(self.next_human_goal(), dtype=dtype)[None]
         controls = None
         if isinstance(self._human, OptimizedHuman):
             pending = self._human.pending_controls()[:horizon]
@@ -438,7 +549,7 @@ class HRCEnv(gym.Env[np.ndarray | dict[str, np.ndarray], np.ndarray]):
         self._t = 0
         self._goal_step = -1
         self._goal_override = None
-        obj, holder, position, picks = self._object_setup(episode)
+        obj, holder, position, picks = self.task.object_setup(episode)
         history = np.asarray(episode.history, dtype=float)
         capacity = len(history) + max(self.horizon, 1) + 1
         self._history = np.empty((capacity, STATE_DIM))
@@ -458,8 +569,8 @@ class HRCEnv(gym.Env[np.ndarray | dict[str, np.ndarray], np.ndarray]):
         previous = world.site_positions_for(history[-2], self._keypoint_sites)
         self._keypoint_velocity[:] = (self._keypoints - previous) / self.dt
         self._human.reset(episode, self.horizon)
-        self._reset_task(episode)
-        self._human.bind(world, self._human_intent, episode, self._obstacles)
+        self.task.reset(world, episode)
+        self._human.bind(world, self.task.human_intent, episode, self._obstacles)
         self._forecast, self._forecast_step = None, -1
         if self.render_mode == "human":
             self._renderer.show(world.model, world.data)
@@ -473,9 +584,9 @@ class HRCEnv(gym.Env[np.ndarray | dict[str, np.ndarray], np.ndarray]):
         """One 0.05 s control step; see the task's manual for the action, rewards and ends."""
         if self.world is None or self.episode is None:
             raise HrcEnvsError(f"{type(self).__name__}: call reset() before step()")
-        a = self._check_action(action)
+        a = self.check_action(action)
         world = self.world
-        goal = self._current_goal()
+        goal = self.next_human_goal()
         frame = check_state(self._human.step(goal), f"the {self.human_name!r} human")
         world.set_human(frame)
         report = world.step(a[:7] * self._scale, hand_closed=bool(a[7] >= 0.0))
@@ -486,7 +597,7 @@ class HRCEnv(gym.Env[np.ndarray | dict[str, np.ndarray], np.ndarray]):
         )
         self._keypoint_velocity /= self.dt
         self._keypoints[:] = world.data.site_xpos[self._keypoint_sites]
-        terms, success, failure = self._evaluate(report, a)
+        terms, success, failure = self.task.evaluate(report, a, self.horizon - self._t)
         reward = float(sum(terms.values()))
         terminated = bool(success or failure is not None)
         truncated = bool(not terminated and self._t >= self.horizon)
@@ -548,46 +659,6 @@ class HRCEnv(gym.Env[np.ndarray | dict[str, np.ndarray], np.ndarray]):
         self._obstacles = ObstacleField(_footprints(layout))
         return world
 
-    def _check_action(self, action: Any) -> np.ndarray:
-        valid = (
-            f"a ({ACTION_DIM},) array in [-1, 1]: forward speed, yaw rate, the five right-arm joint "
-            f"velocities ({', '.join(ARM_JOINTS)}), hand (>= 0 closed/hold, < 0 open)"
-        )
-        try:
-            a = np.array(action, dtype=np.float64)
-        except (TypeError, ValueError):
-            raise InvalidInputError(f"action must be {valid}; got {action!r}") from None
-        if a.shape != (ACTION_DIM,):
-            raise InvalidInputError(f"action must be {valid}; got shape {a.shape}")
-        largest = float(np.abs(a).max())
-        if not largest <= 1.0:  # NaN compares False
-            if not math.isfinite(largest):
-                bad = np.flatnonzero(~np.isfinite(a)).tolist()
-                raise InvalidInputError(f"action has NaN/inf at index {bad}; it must be {valid}")
-            if largest > 1.0 + ACTION_TOLERANCE:
-                bad = np.flatnonzero(np.abs(a) > 1.0 + ACTION_TOLERANCE).tolist()
-                raise InvalidInputError(
-                    f"action out of range at index {bad} ({a[bad].tolist()}); the valid range is "
-                    f"[-1, 1] per element (scaled by Pepper's limits)"
-                )
-            np.clip(a, -1.0, 1.0, out=a)
-        return a
-
-    def _palm_observation(self, views: dict[str, np.ndarray], c: float, s: float) -> None:
-        """Fill the handover fields: palm offset and its velocity in the robot frame, who holds."""
-        assert self.world is not None
-        sites = self.world.data.site_xpos
-        hx, hy, hz = sites[self.world.human_palm_site].tolist()
-        rx, ry, rz = sites[self.world.robot_palm_site].tolist()
-        dx, dy, dz = hx - rx, hy - ry, hz - rz
-        views["palm_offset"][:] = (c * dx + s * dy, -s * dx + c * dy, dz)
-        px, py, pz = self._prev_offset
-        vx, vy, vz = (dx - px) / self.dt, (dy - py) / self.dt, (dz - pz) / self.dt
-        views["palm_velocity"][:] = (c * vx + s * vy, -s * vx + c * vy, vz)
-        self._prev_offset = (dx, dy, dz)
-        holder = self.world.holder
-        views["holding"][:] = (holder == "human", holder == "robot")
-
     def _push_history(self, frame: np.ndarray) -> None:
         if self._history_len == len(self._history):
             self._history = np.concatenate([self._history, np.empty_like(self._history)])
@@ -599,19 +670,6 @@ class HRCEnv(gym.Env[np.ndarray | dict[str, np.ndarray], np.ndarray]):
         n = self._history_len
         return self._history[max(0, n - HISTORY_FRAMES) : n].copy()
 
-    def _current_goal(self) -> np.ndarray:
-        """The goal ``[6]`` the human predictor gets next (computed once per step, then cached)."""
-        if self._goal_override is not None:
-            return self._goal_override
-        if self._goal_step != self._t:
-            self._goal = self._human.next_goal(self._human_goal())
-            self._goal_step = self._t
-        return self._goal
-
-    def _set_goal_override(self, goal: np.ndarray | None) -> None:
-        """Replace the task's human goal ``[6]`` (the PettingZoo human agent's goal action)."""
-        self._goal_override = None if goal is None else np.asarray(goal, dtype=float)
-
     @property
     def time_left(self) -> float:
         """Fraction of the horizon left (1 at reset, 0 at the horizon and after)."""
@@ -621,14 +679,6 @@ class HRCEnv(gym.Env[np.ndarray | dict[str, np.ndarray], np.ndarray]):
         assert self.world is not None
         state = self.world.robot_state()
         return state[:2], float(np.cos(state[2])), float(np.sin(state[2]))
-
-    def _human_heading(self) -> tuple[float, float]:
-        """The avatar's unit heading (x, y) on the floor (its base's local -y axis)."""
-        assert self.world is not None
-        xmat = self.world.data.xmat[self.world.human_base_body]
-        hx, hy = -float(xmat[1]), -float(xmat[4])
-        norm = math.hypot(hx, hy)
-        return (hx / norm, hy / norm) if norm > 1e-9 else (1.0, 0.0)
 
     def _observation(self) -> np.ndarray | dict[str, np.ndarray]:
         assert self.world is not None
@@ -652,9 +702,9 @@ class HRCEnv(gym.Env[np.ndarray | dict[str, np.ndarray], np.ndarray]):
         points = self._human_points_view  # keypoints and velocities turned into robot axes,
         np.matmul(self._human_points, rotation, out=points)
         points[: len(HUMAN_KEYPOINTS), :2] -= (c * x + s * y, -s * x + c * y)  # then moved
-        hx, hy = self._human_heading()
+        hx, hy = human_heading(world)
         views["human_heading"][:] = (c * hx + s * hy, -s * hx + c * hy)
-        self._task_observation(views, x, y, c, s)
+        self.task.observe(views, x, y, c, s)
         views["time_left"][0] = self.time_left
         if self.obs_mode == "dict":
             return {name: view.astype(np.float32) for name, view in views.items()}
@@ -673,11 +723,11 @@ class HRCEnv(gym.Env[np.ndarray | dict[str, np.ndarray], np.ndarray]):
         }
         info["is_success"] = bool(success)
         info["failure"] = failure
-        info["failure_contacts"] = self._failure_contacts(failure, report)
-        info["contact_by"] = None if report is None else self._contact_by(report)
+        info["failure_contacts"] = self.task.failure_contacts(failure, report)
+        info["contact_by"] = None if report is None else self.task.contact_by(report)
         info["safety"] = report
         info["object_holder"] = self.world.holder
-        info.update(self._task_metrics())
+        info.update(self.task.metrics())
         info["task"] = self._task_state()
         t = self._t
         info["human_future_true"] = self.episode.future[t : t + self.forecast_horizon].copy()
@@ -707,7 +757,7 @@ class HRCEnv(gym.Env[np.ndarray | dict[str, np.ndarray], np.ndarray]):
             "human_offsets": np.array(world.offsets),
             "human_controller": self.human_name,
             "human_controls_dim": self._human.controls_dim,
-            "human_goal": np.array(self._current_goal()),
+            "human_goal": np.array(self.next_human_goal()),
             "robot_state": world.robot_state(),
             "robot_velocity": world.robot_velocity(),
             "robot_palm": world.robot_palm(),
@@ -716,160 +766,5 @@ class HRCEnv(gym.Env[np.ndarray | dict[str, np.ndarray], np.ndarray]):
             "handover_distance": self.handover_distance,
             "object": world.object,
             "object_holder": world.holder,
-            **self._task_extra(),
+            **self.task.planner_state(),
         }
-
-    def _human_violations(self, report: SafetyReport) -> tuple[tuple[str, str], ...]:
-        """The report's human contacts that count (hand-to-hand is allowed in handovers)."""
-        return tuple(
-            (robot_body, human_body)
-            for robot_body, human_body in report.human_contacts
-            if not (
-                self.ALLOW_HAND_CONTACT
-                and robot_body in ("r_wrist", "r_gripper")
-                and human_body in _HANDOVER_BODIES
-            )
-        )
-
-    def _contact_by(self, report: SafetyReport) -> str | None:
-        """Who caused this step's human contact (see :data:`CONTACT_SPEED`): ``"robot"``,
-        ``"human"``, or None without one."""
-        if not self._human_violations(report):
-            return None
-        return "robot" if report.robot_speed > CONTACT_SPEED else "human"
-
-    def _safety_failure(self, report: SafetyReport) -> str | None:
-        if report.scene_collisions:
-            return "scene_collision"
-        if self._contact_by(report) == "robot":
-            return "human_contact"
-        return None
-
-    def _failure_contacts(self, failure: str | None, report: SafetyReport | None) -> list[str]:
-        """``"robot body-other body"`` of the contacts that made ``failure`` (else empty)."""
-        if report is None:
-            return []
-        if failure == "scene_collision":
-            pairs = report.scene_collisions
-        elif failure == "human_contact":
-            pairs = self._human_violations(report)
-        else:
-            return []
-        return [f"{robot_body}-{other}" for robot_body, other in pairs]
-
-    def _facing(self, cos_limit: float) -> tuple[bool, float]:
-        """(both face each other within the limit, mean of the two cosines)."""
-        assert self.world is not None
-        world = self.world
-        state = world.robot_state()
-        base = world.data.xpos[world.human_base_body]
-        ex, ey = float(state[0] - base[0]), float(state[1] - base[1])
-        norm = math.hypot(ex, ey)
-        ex, ey = (ex / norm, ey / norm) if norm > 1e-9 else (1.0, 0.0)
-        hx, hy = self._human_heading()
-        ch = hx * ex + hy * ey  # the human looks at Pepper
-        cr = -(math.cos(state[2]) * ex + math.sin(state[2]) * ey)  # Pepper looks at the human
-        return (ch >= cos_limit and cr >= cos_limit), 0.5 * (ch + cr)
-
-    def _handover_evaluation(
-        self, report: SafetyReport, action: np.ndarray, *, distance_term: bool = True
-    ) -> tuple[dict[str, float], bool, str | None]:
-        """Reward terms, success and failure of a handover step (handover and pick-handover).
-
-        Success: no failure, Pepper holds the object and both face each other.
-        ``distance_term``: whether the palm-to-palm distance is rewarded (pick-handover: only once
-        the human has picked the object). ``self.rewards`` needs the fields distance, facing,
-        success, control, collision, ssm and drop.
-        """
-        assert self.world is not None
-        w, world = self.rewards, self.world
-        facing, cosine = self._facing(math.cos(self.facing_angle))
-        self._facing_now = facing
-        failure = self._safety_failure(report)
-        if failure is None and world.events.dropped:
-            failure = "object_dropped"
-        success = failure is None and world.holder == "robot" and facing
-        gap = world.palm_distance()
-        terms = {
-            "progress": w.progress * (self._potential[0] - gap) if distance_term else 0.0,
-            "facing": w.facing * (cosine - self._potential[1]),
-            "success": w.success if success else 0.0,
-            "control": -w.control * float(action[:7] @ action[:7]),
-            "collision": -self._failure_cost(w.collision)
-            if failure in ("scene_collision", "human_contact")
-            else 0.0,
-            "ssm": -w.ssm if report.ssm_violation else 0.0,
-            "drop": -self._failure_cost(w.drop) if failure == "object_dropped" else 0.0,
-        }
-        self._potential = (gap, cosine)
-        return terms, success, failure
-
-    def _reset_potential(self) -> None:
-        """Start the handover shaping: the palm gap and facing cosine at reset."""
-        assert self.world is not None
-        self._potential = (self.world.palm_distance(), self._facing(1.0)[1])
-
-    def _step_cost_bound(self) -> float:
-        """The most the per-step cost terms can take from one step: control (7 x weight) and
-        ssm; tasks with more per-step costs add theirs."""
-        w = self.rewards
-        return 7.0 * w.control + w.ssm
-
-    def _failure_cost(self, weight: float) -> float:
-        """What a failure (collision, contact, drop) costs: its weight plus the per-step cost
-        bound over the steps left, so that ending an episode early never pays more than
-        playing it out (the shaping terms are potential differences and telescope)."""
-        return weight + max(0, self.horizon - self._t) * self._step_cost_bound()
-
-    def _handover_goal(self) -> np.ndarray:
-        """The handover goal ``[6]``: a point in front of Pepper's palm, half the handover
-        distance towards the human, and a base target an arm's reach (0.45 m) behind it."""
-        assert self.world is not None
-        px, py, pz = self.world.data.site_xpos[self.world.robot_palm_site]
-        bx, by, bz = self.world.data.xpos[self.world.human_base_body]
-        ux, uy = float(bx - px), float(by - py)
-        norm = math.hypot(ux, uy)
-        ux, uy = (ux / norm, uy / norm) if norm > 1e-9 else (1.0, 0.0)
-        ahead = 0.5 * self.handover_distance
-        gx, gy = px + ahead * ux, py + ahead * uy
-        return np.array([gx, gy, pz, gx + 0.45 * ux, gy + 0.45 * uy, bz])
-
-    # ------------------------------------------------------------------ task hooks
-
-    def _object_setup(
-        self, episode: Episode
-    ) -> tuple[str | None, str | None, np.ndarray | None, bool]:
-        """(tracked object, its holder at reset, its start position, human picks it)."""
-        return None, None, None, False
-
-    def _reset_task(self, episode: Episode) -> None:
-        """Reset per-episode task flags."""
-
-    def _human_goal(self) -> np.ndarray:
-        """The ``blind`` human's goal ``[6]`` (palm target, base target) this step."""
-        raise NotImplementedError
-
-    def _human_intent(self, episode: Episode, settings: Any) -> Any:
-        """The ``goal`` human's intent for ``episode``, a participant with ``settings``
-        (:mod:`hrc_envs.envs.participant`)."""
-        raise NotImplementedError
-
-    def _task_observation(
-        self, views: dict[str, np.ndarray], x: float, y: float, c: float, s: float
-    ) -> None:
-        """Fill the task's fields of ``views`` (float64 views into the observation); ``(x, y)`` is
-        Pepper's base position and ``(c, s)`` the cosine and sine of its yaw."""
-        raise NotImplementedError
-
-    def _evaluate(
-        self, report: SafetyReport, action: np.ndarray
-    ) -> tuple[dict[str, float], bool, str | None]:
-        raise NotImplementedError
-
-    def _task_metrics(self) -> dict[str, Any]:
-        """Task figures added to ``info`` every step."""
-        return {}
-
-    def _task_extra(self) -> dict[str, Any]:
-        """Task entries added to ``info["task"]``."""
-        return {}

@@ -1,59 +1,15 @@
-"""``HRC-Handover-v0``: the human hands an object to Pepper."""
+"""``HRC-Handover-v0``: the human hands an object to Pepper (the Gymnasium binding of
+:class:`~hrc_envs.envs.tasks.HandoverTask`)."""
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import Any
 
-import numpy as np
-
 from hrc_envs.envs.base import HRCEnv
-from hrc_envs.envs.observations import ObsField
-from hrc_envs.envs.participant import HandoverIntent
-from hrc_envs.envs.safety import SafetyReport
-from hrc_envs.episodes import Episode
-from hrc_envs.errors import InvalidInputError
+from hrc_envs.envs.tasks.handover import HandoverRewards, HandoverTask
 
 __all__ = ["HandoverEnv", "HandoverRewards"]
-
-
-@dataclass(frozen=True)
-class HandoverRewards:
-    """Weights of the handover reward terms (each term is reported as ``info["reward_<term>"]``).
-
-    The two shaping terms are potential differences (Ng et al., 1999): over an episode they sum
-    to the change of their potential, so they reward getting closer without paying for time.
-
-    Attributes:
-        progress: per step, times the decrease of the palm-to-palm distance (m) in that step.
-        facing: per step, times the increase of the mean cosine of the two headings' angles to
-            the line between the bases (1 when both face each other exactly).
-        success: once, when the handover succeeds.
-        control: per step, times minus the squared norm of the normalised robot action (its
-            first seven entries): the robot's effort, alpha^R.
-        collision: on a scene collision or a Pepper-caused human contact, times minus one, plus
-            the most the steps left could cost (7 x ``control`` + ``ssm`` per step): a crash
-            never pays.
-        ssm: per step, times minus one, while the ISO/TS 15066 separation distance is violated.
-        drop: as ``collision``, when the object is dropped.
-    """
-
-    progress: float = 2.0
-    facing: float = 0.5
-    success: float = 10.0
-    control: float = 0.01
-    collision: float = 10.0
-    ssm: float = 0.1
-    drop: float = 10.0
-
-
-def _handover_fields() -> tuple[ObsField, ...]:
-    return (
-        ObsField("palm_offset", 3, "human right palm minus Pepper's right palm, robot frame (m)"),
-        ObsField("palm_velocity", 3, "its rate of change, robot-frame axes (m/s)"),
-        ObsField("holding", 2, "1 if the human / Pepper holds the object, else 0"),
-    )
 
 
 class HandoverEnv(HRCEnv):
@@ -79,6 +35,11 @@ class HandoverEnv(HRCEnv):
     control step); the human is kinematic. Every step reports safety figures
     (:class:`~hrc_envs.envs.safety.SafetyReport`): human-robot minimum distance, contacts,
     scene collisions and the ISO/TS 15066 speed-and-separation check.
+
+    The task itself (its observation fields, rewards, success and the human's goal) is the
+    public :class:`~hrc_envs.envs.tasks.HandoverTask` object ``env.task``
+    (:mod:`hrc_envs.envs.tasks`), the same object the vector env's sub-envs and the PettingZoo
+    env drive; ``env.rewards`` and ``env.facing_angle`` are the task's.
 
     ## Action Space
 
@@ -212,10 +173,8 @@ class HandoverEnv(HRCEnv):
     * v0: initial version.
     """
 
-    TASK = "handover"
-    TASK_FIELDS = _handover_fields()
-    REWARD_TERMS = ("progress", "facing", "success", "control", "collision", "ssm", "drop")
-    ALLOW_HAND_CONTACT = True
+    TASK_CLASS = HandoverTask
+    task: HandoverTask
 
     def __init__(
         self,
@@ -224,49 +183,13 @@ class HandoverEnv(HRCEnv):
         rewards: HandoverRewards | None = None,
         **kwargs: Any,
     ) -> None:
-        if not (isinstance(facing_angle, int | float) and 0 < facing_angle <= math.pi):
-            raise InvalidInputError(f"facing_angle must be in (0, pi] rad, got {facing_angle!r}")
-        if rewards is not None and not isinstance(rewards, HandoverRewards):
-            raise InvalidInputError(
-                f"rewards must be a HandoverRewards, got {type(rewards).__name__}"
-            )
-        super().__init__(**kwargs)
-        self.facing_angle = float(facing_angle)
-        self.rewards = rewards or HandoverRewards()
-        self._prev_offset = (0.0, 0.0, 0.0)
+        super().__init__(HandoverTask(facing_angle=facing_angle, rewards=rewards), **kwargs)
 
-    # ------------------------------------------------------------------ task hooks
+    @property
+    def facing_angle(self) -> float:
+        """The facing tolerance (rad; ``env.task.facing_angle``)."""
+        return self.task.facing_angle
 
-    def _object_setup(self, episode: Episode) -> tuple[str | None, str | None, None, bool]:
-        return episode.object, ("human" if episode.object is not None else None), None, False
-
-    def _reset_task(self, episode: Episode) -> None:
-        assert self.world is not None
-        self._prev_offset = tuple(self.world.human_palm() - self.world.robot_palm())
-        self._reset_potential()
-
-    def _human_goal(self) -> np.ndarray:
-        return self._handover_goal()
-
-    def _human_intent(self, episode: Episode, settings: Any) -> Any:
-        return HandoverIntent(settings)
-
-    def _task_observation(
-        self, views: dict[str, np.ndarray], x: float, y: float, c: float, s: float
-    ) -> None:
-        self._palm_observation(views, c, s)
-
-    def _evaluate(
-        self, report: SafetyReport, action: np.ndarray
-    ) -> tuple[dict[str, float], bool, str | None]:
-        return self._handover_evaluation(report, action)
-
-    def _task_metrics(self) -> dict[str, Any]:
-        assert self.world is not None
-        if self._t == 0:  # at reset; after a step _evaluate has computed it
-            self._facing_now, _ = self._facing(math.cos(self.facing_angle))
-        facing = self._facing_now
-        return {"palm_distance": self.world.palm_distance(), "facing": facing}
-
-    def _task_extra(self) -> dict[str, Any]:
-        return {"facing_angle": self.facing_angle}
+    @facing_angle.setter
+    def facing_angle(self, value: float) -> None:
+        self.task.facing_angle = float(value)

@@ -7,6 +7,12 @@ human, whose goal then comes from the agent instead of the task). The robot agen
 Gymnasium task. The reward is cooperative: the task reward (the Gymnasium reward without its
 robot-effort term) minus each agent's own effort, ``alpha^R |a^R|^2`` for the robot (the task's
 ``control`` weight) and ``alpha^H |a^H|^2`` for the human (``human_effort``).
+
+The PettingZoo env is a shell over the task's Gymnasium env (``HRCParallelEnv.env``), and through
+it over the same task object (``env.task``, :mod:`hrc_envs.envs.tasks`) as the Gymnasium and the
+vector env: it uses only their public methods (``check_action``, ``set_human_goal``,
+``next_human_goal``, ``human_heading``, ``human_keypoints``, ``task.human_goal()``), so the robot's
+transitions are the Gymnasium env's.
 """
 
 from __future__ import annotations
@@ -223,12 +229,12 @@ class HRCParallelEnv(ParallelEnv):
                 f"unknown {extra}"
             )
         u = self._check_human_action(actions["human"])
-        self.env._check_action(actions["robot"])  # both checked before anything changes
+        self.env.check_action(actions["robot"])  # both checked before anything changes
         if self.human_action == "controls":
             assert isinstance(self.env.human, OptimizedHuman)
             self.env.human.set_controls(u[None] * self.human_control_scale)
         else:
-            self.env._set_goal_override(self._goal_from_action(u))
+            self.env.set_human_goal(self._goal_from_action(u))
         obs, reward, terminated, truncated, info = self.env.step(actions["robot"])
         effort = -self.human_effort * float(u @ u)
         task_reward = reward - info["reward_control"]
@@ -251,7 +257,7 @@ class HRCParallelEnv(ParallelEnv):
         out[lay["robot_state"]] = world.robot_state()
         out[lay["robot_velocity"]] = world.robot_velocity()
         out[lay["human_state"]] = world.human_state()
-        out[lay["human_goal"]] = env._current_goal()
+        out[lay["human_goal"]] = env.next_human_goal()
         goal = env.episode.robot_goal if env.episode is not None else None
         out[lay["robot_goal"]] = (0.0, 0.0) if goal is None else goal
         out[lay["holding"]] = (world.holder == "human", world.holder == "robot")
@@ -290,7 +296,7 @@ class HRCParallelEnv(ParallelEnv):
         world = self.env.world
         assert world is not None
         base = world.data.xpos[world.human_base_body]
-        heading = self.env._human_heading()
+        heading = self.env.human_heading()
         return base[:2].copy(), float(heading[0]), float(heading[1]), base
 
     def _goal_from_action(self, u: np.ndarray) -> np.ndarray:
@@ -308,8 +314,8 @@ class HRCParallelEnv(ParallelEnv):
         assert world is not None
         origin, c, s, _ = self._human_frame()
         out, lay = self._human_obs, HUMAN_OBSERVATION_LAYOUT
-        out[lay["human_keypoints"]] = to_frame(env._keypoints, origin, c, s).ravel()
-        out[lay["human_keypoint_velocities"]] = turn(env._keypoint_velocity, c, s).ravel()
+        out[lay["human_keypoints"]] = to_frame(env.human_keypoints, origin, c, s).ravel()
+        out[lay["human_keypoint_velocities"]] = turn(env.human_keypoint_velocities, c, s).ravel()
         robot = world.robot_state()
         local = to_frame(np.array([robot[0], robot[1], 0.0]), origin, c, s)
         out[lay["robot_xy"]] = local[:2]
@@ -317,7 +323,7 @@ class HRCParallelEnv(ParallelEnv):
         out[lay["robot_heading"]] = (c * rc + s * rs, c * rs - s * rc)
         out[lay["robot_palm"]] = to_frame(world.robot_palm(), origin, c, s)
         out[lay["robot_velocity"]] = world.robot_velocity()[:3]
-        goal = env._human_goal().reshape(2, 3)
+        goal = env.task.human_goal().reshape(2, 3)
         out[lay["task_goal"]] = to_frame(goal, origin, c, s).ravel()
         out[lay["holding"]] = (world.holder == "human", world.holder == "robot")
         out[lay["time_left"]] = env.time_left

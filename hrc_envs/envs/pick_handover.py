@@ -1,28 +1,15 @@
-"""``HRC-PickHandover-v0``: the human picks an object, then hands it to Pepper."""
+"""``HRC-PickHandover-v0``: the human picks an object, then hands it to Pepper (the Gymnasium
+binding of :class:`~hrc_envs.envs.tasks.PickHandoverTask`)."""
 
 from __future__ import annotations
 
 import math
 from typing import Any
 
-import numpy as np
-
 from hrc_envs.envs.base import HRCEnv
-from hrc_envs.envs.handover import HandoverRewards
-from hrc_envs.envs.observations import ObsField
-from hrc_envs.envs.participant import HandoverIntent, PickThenHandoverIntent, reach_intent
-from hrc_envs.envs.safety import SafetyReport
-from hrc_envs.episodes import Episode
-from hrc_envs.errors import InvalidInputError
+from hrc_envs.envs.tasks.pick_handover import PickHandoverRewards, PickHandoverTask
 
 __all__ = ["PickHandoverEnv", "PickHandoverRewards"]
-
-
-class PickHandoverRewards(HandoverRewards):
-    """Weights of the pick-before-handover reward terms (``info["reward_<term>"]``): those of
-    :class:`~hrc_envs.envs.handover.HandoverRewards`, with ``progress`` counted only once the
-    human has picked the object (before it, the human walks to the object, which Pepper cannot
-    speed up: no term rewards or charges Pepper for it)."""
 
 
 class PickHandoverEnv(HRCEnv):
@@ -38,7 +25,9 @@ class PickHandoverEnv(HRCEnv):
     ``human="goal"`` the goal-conditioned predictor is steered to the object (palm target) and
     the recorded base position at the pick (base target) before the pick, and to a point in front
     of Pepper's right hand after it. Physics, safety and rendering as ``HRC-Handover-v0``
-    (:class:`~hrc_envs.envs.handover.HandoverEnv`).
+    (:class:`~hrc_envs.envs.handover.HandoverEnv`). The task is the public
+    :class:`~hrc_envs.envs.tasks.PickHandoverTask` object ``env.task`` (``env.rewards``,
+    ``env.facing_angle`` and ``env.pick_distance`` are its).
 
     ## Action Space
 
@@ -85,15 +74,8 @@ class PickHandoverEnv(HRCEnv):
     * v0: initial version.
     """
 
-    TASK = "pick_handover"
-    TASK_FIELDS = (
-        ObsField("human_goal", 3, "the object to pick (the human's palm target), robot frame (m)"),
-        ObsField("palm_offset", 3, "human right palm minus Pepper's right palm, robot frame (m)"),
-        ObsField("palm_velocity", 3, "its rate of change, robot-frame axes (m/s)"),
-        ObsField("holding", 2, "1 if the human / Pepper holds the object, else 0"),
-    )
-    REWARD_TERMS = ("progress", "facing", "success", "control", "collision", "ssm", "drop")
-    ALLOW_HAND_CONTACT = True
+    TASK_CLASS = PickHandoverTask
+    task: PickHandoverTask
 
     def __init__(
         self,
@@ -103,84 +85,25 @@ class PickHandoverEnv(HRCEnv):
         rewards: PickHandoverRewards | None = None,
         **kwargs: Any,
     ) -> None:
-        if not (isinstance(facing_angle, int | float) and 0 < facing_angle <= math.pi):
-            raise InvalidInputError(f"facing_angle must be in (0, pi] rad, got {facing_angle!r}")
-        if not (isinstance(pick_distance, int | float) and pick_distance > 0):
-            raise InvalidInputError(
-                f"pick_distance must be a distance > 0 in m, got {pick_distance!r}"
-            )
-        if rewards is not None and not isinstance(rewards, PickHandoverRewards):
-            raise InvalidInputError(
-                f"rewards must be a PickHandoverRewards, got {type(rewards).__name__}"
-            )
-        super().__init__(**kwargs)
-        self.facing_angle = float(facing_angle)
-        self.pick_distance = float(pick_distance)
-        self.rewards = rewards or PickHandoverRewards()
-        self._prev_offset = (0.0, 0.0, 0.0)
-        self._picked = False
-
-    def _check_episode_list(self, episode_list: Any) -> tuple[Episode, ...]:
-        episodes = super()._check_episode_list(episode_list)
-        for i, ep in enumerate(episodes):
-            if ep.human_goal is None or ep.object is None or ep.human_goal_frame is None:
-                raise InvalidInputError(
-                    f"episode_list[{i}] has no human_goal / object; pick_handover episodes need both"
-                )
-        return episodes
-
-    def _object_setup(self, episode: Episode) -> tuple[str | None, str | None, np.ndarray, bool]:
-        assert episode.human_goal is not None
-        return episode.object, None, np.asarray(episode.human_goal, dtype=float), True
-
-    def _reset_task(self, episode: Episode) -> None:
-        assert self.world is not None and episode.human_goal is not None
-        assert episode.human_goal_frame is not None
-        self.world.pick_distance = self.pick_distance
-        self._picked = False
-        self._prev_offset = tuple(self.world.human_palm() - self.world.robot_palm())
-        self._reset_potential()
-        frame = min(episode.human_goal_frame, len(episode.future) - 1)
-        self._pick_goal = np.concatenate([episode.human_goal, episode.future[frame, :3]])
-
-    def _human_goal(self) -> np.ndarray:
-        return self._handover_goal() if self._picked else self._pick_goal
-
-    def _human_intent(self, episode: Episode, settings: Any) -> Any:
-        return PickThenHandoverIntent(reach_intent(episode), HandoverIntent(settings))
-
-    def _task_observation(
-        self, views: dict[str, np.ndarray], x: float, y: float, c: float, s: float
-    ) -> None:
-        assert self.world is not None
-        target = self.world.object_position()
-        tx, ty, tz = self._pick_goal[:3] if target is None else target
-        views["human_goal"][:] = (c * (tx - x) + s * (ty - y), -s * (tx - x) + c * (ty - y), tz)
-        self._palm_observation(views, c, s)
-
-    def _evaluate(
-        self, report: SafetyReport, action: np.ndarray
-    ) -> tuple[dict[str, float], bool, str | None]:
-        assert self.world is not None
-        world = self.world
-        was_picked = self._picked
-        self._picked = self._picked or world.events.picked or world.holder is not None
-        # Pepper can only hold the object after the human picked it: no extra success condition
-        terms, success, failure = self._handover_evaluation(
-            report, action, distance_term=was_picked
+        task = PickHandoverTask(
+            facing_angle=facing_angle, pick_distance=pick_distance, rewards=rewards
         )
-        return terms, success, failure
+        super().__init__(task, **kwargs)
 
-    def _task_metrics(self) -> dict[str, Any]:
-        assert self.world is not None
-        if self._t == 0:  # at reset; after a step _evaluate has computed it
-            self._facing_now, _ = self._facing(math.cos(self.facing_angle))
-        facing = self._facing_now
-        return {
-            "palm_distance": self.world.palm_distance(),
-            "facing": facing,
-            "picked": self._picked,
-        }
+    @property
+    def facing_angle(self) -> float:
+        """The facing tolerance (rad; ``env.task.facing_angle``)."""
+        return self.task.facing_angle
 
-    def _task_extra(self) -> dict[str, Any]:
-        return {"facing_angle": self.facing_angle, "pick_distance": self.pick_distance}
+    @facing_angle.setter
+    def facing_angle(self, value: float) -> None:
+        self.task.facing_angle = float(value)
+
+    @property
+    def pick_distance(self) -> float:
+        """Palm-to-object distance at which the human picks (m; ``env.task.pick_distance``)."""
+        return self.task.pick_distance
+
+    @pick_distance.setter
+    def pick_distance(self, value: float) -> None:
+        self.task.pick_distance = float(value)

@@ -2,8 +2,9 @@
 
 :class:`HRCVectorEnv` runs ``num_envs`` copies of one task environment in one process. Each
 sub-env is the ordinary single environment (its own :class:`~hrc_envs.envs.world.World`, i.e. its
-own ``MjData``, episode list and random generator), so physics, rewards, observations and infos
-are exactly the single env's code. What is batched is the human: with the default ``goal`` human,
+own ``MjData``, episode list, random generator and task object, :mod:`hrc_envs.envs.tasks`), so
+physics, rewards, observations and infos are exactly the single env's code, driven through its
+public methods. What is batched is the human: with the default ``goal`` human,
 all sub-envs share one predictor and their humans form one
 :class:`~hrc_envs.envs.humans.GoalHumanBatch`, so every vector step makes **one** batched
 predictor step for all humans (a :class:`~hrc_envs.predict.recurrent.BatchInferenceStepper`
