@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 import torch
-from test_envs_support import env_kwargs, goal_predictor
+from test_envs_support import env_kwargs, goal_predictor, human_palm, reaching_human
 
 import hrc_envs.plan.solver as solver_module
 from hrc_envs.controllers import Controller, TrajOptController
@@ -19,7 +19,7 @@ from hrc_envs.envs.parallel import parallel_env
 from hrc_envs.envs.rendering import Ghosts, plan_ghosts
 from hrc_envs.errors import InvalidInputError, UnknownNameError
 from hrc_envs.eval.rollout import run_episode
-from hrc_envs.kinematics.human import PARENTS
+from hrc_envs.kinematics.human import DEFAULT_OFFSETS, PARENTS
 from hrc_envs.kinematics.pepper import PepperKinematics
 from hrc_envs.plan import ipopt_available
 from hrc_envs.predict import build_predictor
@@ -194,6 +194,98 @@ def test_arm_clearance_adds_the_arm_constraints_around_the_predicted_human(env):
     )
 
 
+def test_present_handover_plans_the_presented_hand_and_the_reach_within_the_env_limits(env):
+    from hrc_envs.controllers.base import ACTION_SCALE
+    from hrc_envs.plan.constraints import (
+        HandoverConstraint,
+        PresentHandConstraint,
+        ReachConstraint,
+    )
+
+    ctrl = controller(
+        method="initial", predictor=goal_predictor(), horizon=8, handover="present",
+        present_from=2, reach_from=5, env_limits=True,
+    )  # fmt: skip
+    actions = run(env, ctrl)
+    assert np.all(np.isfinite(actions)) and np.all(np.abs(actions) <= 1.0)
+    problem = ctrl._plan_problem
+    kinds = [type(c) for c in problem.constraints]
+    assert HandoverConstraint not in kinds
+    present = [c for c in problem.constraints if isinstance(c, PresentHandConstraint)]
+    reach = [c for c in problem.constraints if isinstance(c, ReachConstraint)]
+    assert len(present) == 1 and present[0].time == slice(2, None)
+    assert len(reach) == 1 and reach[0].time == slice(5, None) and reach[0].reach == 0.5
+    _, upper = problem.bounds()
+    np.testing.assert_allclose(upper.reshape(8, 7), np.tile(ACTION_SCALE, (8, 1)))
+    thesis = controller(method="initial", predictor=goal_predictor(), horizon=8)
+    run(env, thesis)
+    assert any(isinstance(c, HandoverConstraint) for c in thesis._plan_problem.constraints)
+    assert thesis._plan_problem.bounds()[1][2] > 7.0  # Pepper's model limits
+
+
+def test_an_offered_palm_replaces_the_reach_by_meeting_it(env):
+    from hrc_envs.plan.constraints import GoalConstraint, ReachConstraint
+
+    _, info = env.reset(seed=0, options={"episode": 0})
+    human = reaching_human(0.0, 0.0)  # faces +x, palm about 0.95 m high, 0.5 m ahead
+    palm = human_palm(human)
+    state = dict(info["task"])
+    state["human_history"] = np.repeat(human[None], 20, axis=0)
+    state["human_offsets"] = np.array(DEFAULT_OFFSETS)
+    state["robot_state"] = np.array([1.1, 0.0, math.pi, 0.0, -0.05, 1.2, 0.05, 0.0])
+    ctrl = controller(method="initial", predictor=goal_predictor(), horizon=8, handover="present")
+    state["robot_palm"] = palm + np.array([0.3, 0.0, 0.0])
+    np.testing.assert_allclose(ctrl._offered_palm(state), palm, atol=1e-9)
+    ctrl.reset(0, {"task": state})
+    meet = [c for c in ctrl._plan_problem.constraints if c.name == "meet_offer"]
+    assert [c.time for c in meet] == [7]  # meet_from (20) and the last step of 8
+    assert isinstance(meet[0], GoalConstraint)
+    np.testing.assert_allclose(meet[0].target.numpy(), palm, atol=1e-9)
+    assert not any(isinstance(c, ReachConstraint) for c in ctrl._plan_problem.constraints)
+    state["robot_palm"] = palm + np.array([0.6, 0.0, 0.0])  # Pepper's palm too far: no offer
+    assert ctrl._offered_palm(state) is None
+
+
+def test_goal_progress_and_yield_target_change_the_avoidance_goal():
+    from hrc_envs.envs import AvoidanceEnv
+    from hrc_envs.plan.constraints import GoalConstraint, KeepAwayConstraint
+
+    avoid = AvoidanceEnv(**env_kwargs("avoidance", "goal", horizon=ENV_STEPS))
+    try:
+        _, info = avoid.reset(seed=0, options={"episode": 0})
+        state = info["task"]
+        left = float(np.hypot(*(state["robot_state"][:2] - state["robot_goal"])))
+
+        def base_goal(**extra):
+            ctrl = controller(method="initial", predictor=goal_predictor(), horizon=8, **extra)
+            ctrl.reset(0, info)
+            (goal,) = [
+                c
+                for c in ctrl._plan_problem.constraints
+                if isinstance(c, GoalConstraint) and c.agent == "robot"
+            ]
+            return goal
+
+        assert base_goal().tolerance == 0.1
+        assert base_goal(goal_progress=0.3).tolerance == pytest.approx(max(0.1, left - 0.3))
+        # yield_target: the base keeps off the human's target (until the human has reached it)
+        spot = np.asarray(state["human_palm_target"])[:2]
+        far = float(np.hypot(*(state["robot_goal"] - spot))) + 0.5
+        ctrl = controller(method="initial", predictor=goal_predictor(), horizon=8, yield_target=far)
+        ctrl.reset(0, info)
+        (keep,) = [c for c in ctrl._plan_problem.constraints if isinstance(c, KeepAwayConstraint)]
+        np.testing.assert_allclose(keep.spot.numpy(), spot)
+        assert keep.distance == far
+        (goal,) = [
+            c
+            for c in ctrl._plan_problem.constraints
+            if isinstance(c, GoalConstraint) and c.agent == "robot"
+        ]
+        assert float(np.hypot(*(goal.target.numpy() - spot))) == pytest.approx(far)
+    finally:
+        avoid.close()
+
+
 def test_human_bound_reaches_the_co_optimised_problem(env):
     ctrl = controller(human_bound=(1.0, 1.0, 1.5))
     run(env, ctrl)
@@ -226,6 +318,16 @@ def test_bad_arguments_name_what_is_valid():
             TrajOptController(human_bound=bad)
     with pytest.raises(InvalidInputError, match="predictor"):
         TrajOptController(predictor=3)
+    with pytest.raises(UnknownNameError, match="thesis, present"):
+        TrajOptController(handover="presented")
+    with pytest.raises(InvalidInputError, match="reach_from"):
+        TrajOptController(reach_from=-1)
+    with pytest.raises(InvalidInputError, match="present_facing"):
+        TrajOptController(present_facing=1.5)
+    with pytest.raises(InvalidInputError, match="goal_progress"):
+        TrajOptController(goal_progress=0.0)
+    with pytest.raises(InvalidInputError, match="yield_target"):
+        TrajOptController(yield_target=-1.0)
     with pytest.raises(InvalidInputError, match="info\\['task'\\]"):
         controller().reset(0, {})
     with pytest.raises(UnknownNameError, match="valid: handover, avoidance"):

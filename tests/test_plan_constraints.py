@@ -355,3 +355,49 @@ def test_a_fixed_human_problem_gives_the_same_rows_as_a_fresh_evaluator(task) ->
         np.testing.assert_allclose(values, ev_fresh.values(x), rtol=0, atol=1e-14)
         np.testing.assert_allclose(jac, ev_fresh.jacobian_dense(x), rtol=0, atol=1e-14)
         np.testing.assert_allclose(jac, ev.jacobian_one_backward_per_row(x), rtol=1e-9, atol=1e-12)
+
+
+def test_present_hand_and_reach_jacobians_match_finite_differences(task) -> None:  # type: ignore[no-untyped-def]
+    from hrc_envs.plan import PresentHandConstraint, ReachConstraint
+
+    _check(task, PresentHandConstraint(time=slice(2, None)))
+    _check(task, PresentHandConstraint(aggregation=Aggregation("none")))
+    _check(task, ReachConstraint(0.5))
+    _check(task, ReachConstraint(0.5, time=slice(4, None)))
+
+
+def test_keep_away_is_the_distance_minus_the_base_gap(task) -> None:  # type: ignore[no-untyped-def]
+    from hrc_envs.plan import KeepAwayConstraint
+
+    _check(task, KeepAwayConstraint([0.5, 1.0], 0.9), optimize_human=False)
+    problem = task.problem([], optimize_human=False, optimize_robot=False)
+    traj = problem.shoot(problem.initial_guess())
+    rows = KeepAwayConstraint([0.5, 1.0], 0.9, aggregation=Aggregation("none")).evaluate(traj)
+    gap = torch.linalg.norm(traj.robot_base_xy() - torch.tensor([0.5, 1.0]), dim=-1)
+    torch.testing.assert_close(rows, 0.9 - gap)
+    with pytest.raises(InvalidInputError, match="spot"):
+        KeepAwayConstraint([0.5, 1.0, 2.0], 0.9)
+
+
+def test_present_hand_rows_are_height_ahead_and_facing_of_the_palm(task) -> None:  # type: ignore[no-untyped-def]
+    from hrc_envs.plan import PresentHandConstraint, ReachConstraint
+
+    problem = task.problem([], optimize_human=False, optimize_robot=False)
+    traj = problem.shoot(problem.initial_guess())
+    c = PresentHandConstraint(height=0.8, ahead=0.28, facing=0.5, aggregation=Aggregation("none"))
+    rows = c.evaluate(traj)
+    assert rows.shape == (3 * T,)
+    palm = traj.link("robot", "r_palm")
+    base, human = traj.robot_base_xy(), traj.human_base_xy()
+    u = (human - base) / torch.linalg.norm(human - base, dim=-1, keepdim=True)
+    torch.testing.assert_close(rows[:T], 0.8 - palm[:, 2])
+    torch.testing.assert_close(rows[T : 2 * T], 0.28 - ((palm[:, :2] - base) * u).sum(-1))
+    torch.testing.assert_close(rows[2 * T :], 0.5 - (traj.robot_heading() * u).sum(-1))
+    assert bool((rows[:T] > 0).all())  # Pepper's home palm (0.55 m high) is not presented
+    reach = ReachConstraint(0.5, time="any", aggregation=Aggregation("none")).evaluate(traj)
+    shoulder = traj.link("human", "rShoulder")
+    torch.testing.assert_close(reach, torch.linalg.norm(palm - shoulder, dim=-1) - 0.5)
+    with pytest.raises(InvalidInputError, match="facing"):
+        PresentHandConstraint(facing=2.0)
+    with pytest.raises(InvalidInputError, match="reach"):
+        ReachConstraint(0.0)

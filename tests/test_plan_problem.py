@@ -198,3 +198,14 @@ def test_planar_controls_turn_the_human_to_the_left_for_a_positive_yaw_rate(arch
     assert 0.5 * T * 0.05 < angle < 1.5 * T * 0.05  # about dt·T·1 rad: a first-order turn
     moved = (model.rollout(x)[-1, :2] - model.initial()[-1, :2]).norm()
     assert float(moved) == pytest.approx(0.5 * T * 0.05, rel=0.2)
+
+
+def test_a_robot_control_limit_replaces_peppers_velocity_limits(human) -> None:  # type: ignore[no-untyped-def]
+    limit = np.array([0.55, 1.0, 1.5, 1.5, 1.5, 1.5, 1.5])
+    p = Problem(human, START, robot_control_limit=limit)
+    lo, hi = p.bounds()
+    np.testing.assert_allclose(hi[p.n_human :].reshape(T, 7), np.tile(limit, (T, 1)))
+    np.testing.assert_allclose(lo, -hi)
+    for bad in ((1.0, 2.0), np.zeros(7)):
+        with pytest.raises(InvalidInputError, match="robot_control_limit"):
+            Problem(human, START, robot_control_limit=bad)

@@ -5,13 +5,15 @@ At reset and every ``replan_every`` steps the controller builds a planning task 
 private env fields), solves it with ipopt — warm-started from the previous plan moved forward by the
 executed steps — and then executes the plan's robot controls ``u^R`` step by step, open loop until
 the next re-plan. The planner's controls are in physical units (m/s, rad/s); the env's action is
-the same vector divided by Pepper's limits, plus the hand, which stays closed (in a handover Pepper
+the same vector divided by the env's action scale (:data:`~hrc_envs.controllers.base.ACTION_SCALE`),
+clipped to [-1, 1], plus the hand, which stays closed (in a handover Pepper
 receives the object with a closed hand; opening it anywhere else drops it).
 
-Planning horizon: ``horizon=None`` (default) plans to ``end_margin`` steps before the end of the
-episode (a shrinking horizon: the handover constraint of the task sits at the plan's last step, so
-the handover is planned to happen in time), never shorter than ``min_horizon``; an int plans a fixed
-receding horizon of that many steps.
+Planning horizon: ``horizon=None`` (the class default) plans to ``end_margin`` steps before the
+end of the episode (a shrinking horizon: the handover constraint of the task sits at the plan's
+last step, so the handover is planned to happen in time), never shorter than ``min_horizon``; an
+int plans a fixed receding horizon of that many steps (:data:`ROLLOUT_SETTINGS`: the thesis's 2 s,
+40 steps).
 
 The latest plan (the predicted human ``[T, 66]`` and Pepper's planned states ``[T, 8]``) is
 available from :meth:`TrajOptController.plan_preview` (the rollout videos draw it as ghosts), and
@@ -57,22 +59,30 @@ these are warm-started. Every other method of :data:`hrc_envs.plan.METHODS` runs
 ROLLOUT_SETTINGS: dict[str, Any] = {
     "method": "initial",
     "predictor": "goal_pvred",
+    "horizon": 40,
     "replan_every": 5,
-    "end_margin": 4,
+    "handover": "present",
+    "env_limits": True,
     "clearance": 0.5,
     "arm_clearance": 0.02,
     "max_iter": 40,
     "first_max_iter": 80,
     "time_limit": 120.0,
 }
-"""The settings of ``hrc-envs rollout --controller trajopt`` (chosen on validation episodes
-0-8 of ``HRC-Handover-v0``, see ``baselines/results/rollout/handover.md``): predict, then plan
-against the goal-conditioned model the env's ``goal`` human runs, re-planned every 5 steps, the
-handover planned 4 steps before the episode ends, bases kept 0.5 m apart, Pepper's arms kept 2 cm
-off the furniture and the predicted human's body (chosen on validation episodes 0-19,
-``baselines/results/rollout_val/README.md``). On those episodes the co-optimisation (``ours``)
-timed out more often: it moves the predicted human towards the robot (cheap human controls),
-which the env's human, given no controls, does not do."""
+"""The settings of ``hrc-envs rollout --controller trajopt`` (chosen on the validation lists,
+``episodes="val"``, see ``baselines/results/rollout/mpc.md``): predict, then plan against the
+goal-conditioned model the env's human runs (given the env's current human goal), over the
+thesis's fixed receding 2 s horizon (40 steps) re-planned every 5 steps (4 Hz), warm-started.
+The handover is planned as the env's participant takes part in it (``handover="present"``):
+Pepper presents its right hand (palm 0.8 m high, 0.28 m ahead, facing the human within 30
+degrees) from 0.5 s into the plan on and brings its palm within 0.5 m of the predicted human's
+right shoulder by the plan's end, where the participant's reach ends on Pepper's palm; the
+thesis's palm-to-palm constraint at the end of a 2 s plan moved Pepper's palm to the predicted,
+hanging human palm and never made the participant reach (1 of 4 validation handovers). Planned
+controls are bounded by the env's action scale (``env_limits``: the arm at 1.5 rad/s, not the
+model's 7.3-17.4); bases kept 0.5 m apart, Pepper's arms 2 cm off the furniture and the
+predicted human's body. Avoidance keeps the thesis's task (Pepper's base goal within 0.1 m at
+the plan's end, bases 0.5 m apart)."""
 
 
 @dataclass(frozen=True)
@@ -266,6 +276,36 @@ class TrajOptController:
             predictor's name (``"goal_pvred"``: the goal-conditioned model the env's ``goal``
             human runs, given the env's current human goal, held over the plan) or a
             :class:`~hrc_envs.predict.MotionPredictor`.
+        handover: how the plan's handover is stated: ``"thesis"`` (default; the thesis's handover
+            constraint, :class:`~hrc_envs.plan.constraints.HandoverConstraint`: the palms meet at
+            the plan's last step), or ``"present"`` (for the env's participant, who reaches for
+            Pepper's palm once Pepper presents it: Pepper's palm presented —
+            ``present_height`` high, ``present_ahead`` ahead of its base towards the human,
+            Pepper facing the human within ``present_facing`` (cosine) — at every step from
+            ``present_from`` on (:class:`~hrc_envs.plan.constraints.PresentHandConstraint`), and
+            within ``reach`` of the human's right shoulder from ``reach_from`` on, or at the last
+            step when None (:class:`~hrc_envs.plan.constraints.ReachConstraint`). Before a
+            pick-handover's pick only the presentation is planned.
+            Once the human offers (its right palm, from the last observed frame, at least 0.75 m
+            high, within 0.75 m of Pepper's base on the floor and within ``offer_distance`` of
+            Pepper's palm), the reach is replaced by Pepper's palm within 3 cm of that observed
+            palm at step ``meet_from`` and at the plan's last step (the participant holds its place while it offers,
+            and its own reach ends on Pepper's palm: the two meet).
+        present_from, present_height, present_ahead, present_facing, reach, reach_from,
+        offer_distance, meet_from: see ``handover``.
+        env_limits: bound the planned controls by the env's action scale
+            (:data:`~hrc_envs.controllers.base.ACTION_SCALE`: the arm at 1.5 rad/s) instead of
+            Pepper's model limits (7.3-17.4 rad/s), so that no planned control is clipped.
+        yield_target: (avoidance) until the human's palm has reached its target (observed: within
+            0.1 m in a frame of its history), Pepper's base keeps at least this far (m, on the
+            floor) from the target at every planned step, and its base goal, where it lies
+            closer, moves out to that distance (the participant keeps 0.62 m from Pepper's
+            base: a Pepper parked at its goal beside the human's target would keep the human
+            from it); None: no such rule.
+        goal_progress: (avoidance) with a goal further than the horizon can reach, Pepper's base
+            goal at the plan's end is relaxed to "this much (m) closer to the goal than now"
+            (the tolerance ``max(0.1, distance - goal_progress)``); None: the thesis's 0.1 m at
+            the plan's end.
         warm_start: warm-start re-solves from the previous plan.
         seed: seed of the sampling baselines (``method="sample"``).
         threads: torch threads while planning (None: torch's setting).
@@ -294,6 +334,18 @@ class TrajOptController:
         arm_clearance: float | None = None,
         human_bound: float | tuple[float, ...] | None = None,
         predictor: MotionPredictor | str | None = None,
+        handover: str = "thesis",
+        present_from: int = 10,
+        present_height: float = 0.8,
+        present_ahead: float = 0.28,
+        present_facing: float = math.cos(math.pi / 6),
+        reach: float = 0.5,
+        reach_from: int | None = None,
+        offer_distance: float = 0.4,
+        meet_from: int = 20,
+        env_limits: bool = False,
+        yield_target: float | None = None,
+        goal_progress: float | None = None,
         warm_start: bool = True,
         seed: int = 0,
         threads: int | None = 1,
@@ -308,7 +360,11 @@ class TrajOptController:
             raise UnknownNameError(
                 f"unknown planning method {method!r}.{hint} Valid: {', '.join(METHODS)}"
             )
+        if handover not in ("thesis", "present"):
+            raise UnknownNameError(f"unknown handover {handover!r}; valid: thesis, present")
         ints = (
+            ("present_from", present_from, 0),
+            ("meet_from", meet_from, 0),
             ("replan_every", replan_every, 1),
             ("min_horizon", min_horizon, 1),
             ("end_margin", end_margin, 0),
@@ -317,6 +373,27 @@ class TrajOptController:
         for label, value, lo in ints:
             if isinstance(value, bool) or not isinstance(value, int) or value < lo:
                 raise InvalidInputError(f"{label} must be an int >= {lo}, got {value!r}")
+        if reach_from is not None and (
+            isinstance(reach_from, bool) or not isinstance(reach_from, int) or reach_from < 0
+        ):
+            raise InvalidInputError(f"reach_from must be None or an int >= 0, got {reach_from!r}")
+        for label, value, what in (
+            ("present_height", present_height, "a height in m"),
+            ("reach", reach, "a positive distance in m"),
+        ):
+            check_number(value, label, what)
+        check_number(present_ahead, "present_ahead", "a distance in m", at_least=True)
+        check_number(
+            goal_progress, "goal_progress", "None or a positive distance in m", optional=True
+        )
+        check_number(
+            yield_target, "yield_target", "None or a positive distance in m", optional=True
+        )
+        check_number(offer_distance, "offer_distance", "a positive distance in m")
+        if not (isinstance(present_facing, int | float) and -1.0 <= present_facing <= 1.0):
+            raise InvalidInputError(
+                f"present_facing must be a cosine in [-1, 1], got {present_facing!r}"
+            )
         for label, value in (("horizon", horizon), ("first_max_iter", first_max_iter)):
             if value is not None and (
                 isinstance(value, bool) or not isinstance(value, int) or value < 1
@@ -372,6 +449,19 @@ class TrajOptController:
                     f"(m/s, m/s, rad/s), got {human_bound!r}"
                 )
             self.human_bound = tuple(float(b) for b in bounds)
+        self.handover = handover
+        self.present_from = present_from
+        self.present_height = float(present_height)
+        self.present_ahead = float(present_ahead)
+        self.present_facing = float(present_facing)
+        self.reach = float(reach)
+        self.reach_from = reach_from
+        self.offer_distance = float(offer_distance)
+        self.meet_from = meet_from
+        self.env_limits = bool(env_limits)
+        self.yield_target = None if yield_target is None else float(yield_target)
+        self._reached = False
+        self.goal_progress = None if goal_progress is None else float(goal_progress)
         self.warm_start = bool(warm_start)
         self.seed = int(seed)
         self.threads = threads
@@ -398,6 +488,7 @@ class TrajOptController:
         self._plan_step = int(state.get("step") or 0)
         self._offsets = np.asarray(state["human_offsets"], dtype=float)
         self._last_control = np.zeros(CONTROL_DIM)
+        self._reached = False
         self._replan(state)
 
     def act(self, observation: Any, info: dict[str, Any]) -> np.ndarray:
@@ -547,6 +638,7 @@ class TrajOptController:
             handover_distance=distance,
             robot_radius=self.robot_radius,
             human_bound=self.human_bound,
+            **({} if self.clearance is None else {"clearance": self.clearance}),
         )
         predictor = self._get_predictor()
         goal = state.get("human_goal") if predictor.takes_goal else None
@@ -555,6 +647,7 @@ class TrajOptController:
                 "the planning predictor is goal-conditioned but info['task'] has no human_goal"
             )
         task = task_from_state(state, predictor, config, goal=goal)
+        task = self._mpc_task(task, state, horizon)
         added: dict[str, list[Any]] = {"robot": [], "joint": []}
         if self.clearance is not None and not any(
             isinstance(c, JointCollisionConstraint) for c in task.constraints["joint"]
@@ -583,6 +676,7 @@ class TrajOptController:
         first = self._plan is None
         iterations = self.first_max_iter if first and self.first_max_iter else self.max_iter
         options = SolverOptions(max_iter=iterations, max_wall_time=self.time_limit)
+        limit = self._scale if self.env_limits else None
         if self.method == "initial":
             # predict, then plan: the human is its uncontrolled prediction, the robot plans its
             # own and the joint constraints around it (warm-started like the co-optimisation)
@@ -591,6 +685,7 @@ class TrajOptController:
                 optimize_human=False,
                 weights=Weights(0.0, CO_OPTIMISATION["ours"][1]),
                 robot_previous_control=self._last_control,
+                robot_control_limit=limit,
             )
         elif self.method in CO_OPTIMISATION:
             alpha_h, alpha_r = CO_OPTIMISATION[self.method]
@@ -598,6 +693,7 @@ class TrajOptController:
                 task.select("human", "robot", "joint"),
                 weights=Weights(alpha_h, alpha_r),
                 robot_previous_control=self._last_control,
+                robot_control_limit=limit,
             )
         else:
             cfg = MethodConfig(solver=options, seed=self.seed)
@@ -606,6 +702,103 @@ class TrajOptController:
         warm = self._warm(problem, step)
         result = solve(problem, options, warm=warm, method=self.method)
         return result, problem, warm is not None
+
+    def _mpc_task(self, task: Any, state: dict[str, Any], horizon: int) -> Any:
+        """``task`` with the MPC's handover and avoidance goals (``handover="present"``,
+        ``goal_progress``); unchanged with the thesis's settings."""
+        from dataclasses import replace
+
+        from hrc_envs.plan.constraints import (
+            GoalConstraint,
+            HandoverConstraint,
+            KeepAwayConstraint,
+            PresentHandConstraint,
+            ReachConstraint,
+        )
+
+        constraints = dict(task.constraints)
+        last = horizon - 1
+        aggregation = task.config.aggregation
+        if self.handover == "present" and task.name in ("handover", "pick_handover"):
+            present = PresentHandConstraint(
+                height=self.present_height,
+                ahead=self.present_ahead,
+                facing=self.present_facing,
+                time=slice(min(self.present_from, last), None),
+                aggregation=aggregation,
+            )
+            joint = [c for c in constraints["joint"] if not isinstance(c, HandoverConstraint)]
+            joint.append(present)
+            robot = list(constraints["robot"])
+            offer = self._offered_palm(state) if task.name == "handover" else None
+            if offer is not None:  # the human offers: meet its palm (by meet_from, and stay)
+                for when in sorted({min(self.meet_from, last), last}):
+                    robot.append(
+                        GoalConstraint(
+                            "robot", "r_palm", offer, time=when, tolerance=0.03,
+                            name="meet_offer",
+                        )
+                    )  # fmt: skip
+            elif task.name == "handover":  # (a pick-handover before its pick: present only)
+                when = -1 if self.reach_from is None else slice(min(self.reach_from, last), None)
+                joint.append(ReachConstraint(self.reach, time=when, aggregation=aggregation))
+            constraints["joint"], constraints["robot"] = tuple(joint), tuple(robot)
+        if self.yield_target is not None and task.name == "avoidance":
+            target = state.get("human_palm_target")
+            if target is not None and not self._reached:
+                target = np.asarray(target, dtype=float)
+                self._reached = bool(np.linalg.norm(self._human_palm(state) - target) < 0.1)
+            if target is not None and not self._reached:
+                spot = np.asarray(target, dtype=float)[:2]
+                robot = []
+                for c in constraints["robot"]:
+                    if isinstance(c, GoalConstraint) and c.agent == "robot" and c.link == "base":
+                        goal = c.target.numpy()
+                        gap = float(np.hypot(*(goal - spot)))
+                        if gap < self.yield_target:
+                            away = (goal - spot) / gap if gap > 1e-9 else np.array([1.0, 0.0])
+                            c = GoalConstraint(
+                                "robot", "base", spot + self.yield_target * away, time=c.time,
+                                tolerance=c.tolerance, aggregation=c.aggregation, name=c.name,
+                            )  # fmt: skip
+                    robot.append(c)
+                robot.append(KeepAwayConstraint(spot, self.yield_target, aggregation=aggregation))
+                constraints["robot"] = tuple(robot)
+        if self.goal_progress is not None and task.name == "avoidance":
+            robot = []
+            for c in constraints["robot"]:
+                if isinstance(c, GoalConstraint) and c.agent == "robot" and c.link == "base":
+                    start = np.asarray(state["robot_state"], dtype=float)[:2]
+                    left = float(np.hypot(*(start - c.target.numpy())))
+                    tolerance = max(c.tolerance, left - self.goal_progress)
+                    c = GoalConstraint(
+                        "robot", "base", c.target, time=c.time, tolerance=tolerance,
+                        aggregation=c.aggregation, name=c.name,
+                    )  # fmt: skip
+                robot.append(c)
+            constraints["robot"] = tuple(robot)
+        if constraints == dict(task.constraints):
+            return task
+        return replace(task, constraints=constraints)
+
+    def _human_palm(self, state: dict[str, Any]) -> np.ndarray:
+        """The human's right palm ``[3]`` (m) in the last observed frame (FK)."""
+        from hrc_envs.kinematics.human import HumanKinematics
+
+        fk = HumanKinematics(np.asarray(state["human_offsets"], dtype=float), validate=False)
+        frame = torch.as_tensor(np.asarray(state["human_history"], dtype=float)[-1])
+        return fk.palm_positions(frame)[0].numpy()
+
+    def _offered_palm(self, state: dict[str, Any]) -> np.ndarray | None:
+        """The human's right palm ``[3]`` when it offers the object to Pepper, else None."""
+        if state.get("object_holder") not in (None, "human"):
+            return None
+        palm = self._human_palm(state)
+        robot = np.asarray(state["robot_state"], dtype=float)
+        pepper = np.asarray(state["robot_palm"], dtype=float)
+        out = float(np.hypot(*(palm[:2] - robot[:2])))
+        near = float(np.linalg.norm(palm - pepper)) < self.offer_distance
+        return palm if palm[2] >= 0.75 and out < 0.75 and near else None
 
     def _replan(self, state: dict[str, Any]) -> None:
         """Solve from ``state``; keep the previous plan when the solve fails (never raises)."""

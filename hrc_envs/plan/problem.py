@@ -92,6 +92,11 @@ class Problem:
             one per control (``[C_H]``, e.g. ``(1.0, 1.0, 1.5)`` for the planar controls: m/s,
             m/s, rad/s), None for free.
         arm_limits: add Pepper's arm joint limits (when the robot is optimised).
+        robot_control_limit: ``[7]`` bounds ``|u^R| <= limit`` on Pepper's controls (m/s, rad/s)
+            that replace the model's velocity limits (None, the default: the model's, as in the
+            thesis protocol); the env MPC passes the env's action scale, so that it never plans
+            a control the env clips (the env's arm moves at most 1.5 rad/s per unit of action,
+            the model's actuators allow 7.3-17.4).
     """
 
     def __init__(
@@ -111,6 +116,7 @@ class Problem:
         epsilon: float = DEFAULT_EPSILON,
         human_bound: float | Sequence[float] | None = None,
         arm_limits: bool = True,
+        robot_control_limit: Sequence[float] | np.ndarray | None = None,
     ) -> None:
         weights = Weights() if weights is None else weights
         if not isinstance(weights, Weights):
@@ -190,6 +196,15 @@ class Problem:
         ):
             cons.append(ArmLimitConstraint(self.robot_kinematics))
         self.constraints: tuple[Constraint, ...] = tuple(cons)
+        if robot_control_limit is not None:
+            limit = np.asarray(robot_control_limit, dtype=np.float64).reshape(-1)
+            if limit.shape != (CONTROL_DIM,) or not bool(np.all(limit > 0)):
+                raise InvalidInputError(
+                    f"robot_control_limit must be {CONTROL_DIM} positive numbers (m/s, rad/s), "
+                    f"got {robot_control_limit!r}"
+                )
+            robot_control_limit = limit
+        self.robot_control_limit: np.ndarray | None = robot_control_limit
         self._evaluator: ConstraintEvaluator | None = None
 
     # ------------------------------------------------------------------ sizes and layout
@@ -260,7 +275,8 @@ class Problem:
         return np.zeros(self.n)
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        """Variable bounds ``(lower [n], upper [n])``: Pepper's velocity limits; the human's
+        """Variable bounds ``(lower [n], upper [n])``: Pepper's velocity limits (or
+        ``robot_control_limit``); the human's
         ``human_bound`` (free when None)."""
         if self.human_bound is None or not self.n_human:
             lo_h = np.full(self.n_human, -INF)
@@ -268,12 +284,14 @@ class Problem:
             per_control = np.broadcast_to(np.asarray(self.human_bound, float), (self.human_dim,))
             lo_h = -np.tile(per_control, self.horizon)
         kin = self.robot_kinematics
-        limit = np.concatenate(
-            [
-                [float(kin.base_speed_limit), float(kin.yaw_rate_limit)],
-                kin.arm_velocity_limit.numpy(),
-            ]
-        )
+        limit = self.robot_control_limit
+        if limit is None:
+            limit = np.concatenate(
+                [
+                    [float(kin.base_speed_limit), float(kin.yaw_rate_limit)],
+                    kin.arm_velocity_limit.numpy(),
+                ]
+            )
         lo_r = np.tile(-limit, self.horizon if self.n_robot else 0)
         return np.concatenate([lo_h, lo_r]), np.concatenate([-lo_h, -lo_r])
 

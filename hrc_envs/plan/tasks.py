@@ -186,6 +186,7 @@ class PlanningTask:
         human: np.ndarray | torch.Tensor | None = None,
         robot_controls: np.ndarray | None = None,
         robot_previous_control: np.ndarray | None = None,
+        robot_control_limit: np.ndarray | None = None,
     ) -> Problem:
         """A :class:`Problem` over this task.
 
@@ -198,6 +199,8 @@ class PlanningTask:
             human: a fixed human trajectory ``[T, 66]`` (only with ``optimize_human=False``).
             robot_controls: fixed robot controls ``[T, 7]`` (when the robot is not optimised).
             robot_previous_control: ``[7]`` the control Pepper is executing (MPC re-solves).
+            robot_control_limit: ``[7]`` bounds on Pepper's controls replacing the model's
+                velocity limits (:class:`Problem`; None: the model's).
         """
         if human is not None and optimize_human:
             raise InvalidInputError("a fixed human trajectory needs optimize_human=False")
@@ -213,6 +216,7 @@ class PlanningTask:
             human_kinematics=self.human_kinematics,
             robot_kinematics=self.robot_kinematics,
             human_bound=self.config.human_bound if optimize_human else None,
+            robot_control_limit=robot_control_limit,
         )
 
 

@@ -26,6 +26,11 @@ from hrc_envs.plan.constraints.handover import (
 from hrc_envs.plan.constraints.joint_collision import JointCollisionConstraint, base_distance
 from hrc_envs.plan.constraints.joint_goal import JointGoalConstraint
 from hrc_envs.plan.constraints.limits import ArmLimitConstraint
+from hrc_envs.plan.constraints.present import (
+    KeepAwayConstraint,
+    PresentHandConstraint,
+    ReachConstraint,
+)
 from hrc_envs.plan.constraints.scene import DEFAULT_RADII, SceneCollisionConstraint
 
 __all__ = [
@@ -42,6 +47,9 @@ __all__ = [
     "HandoverConstraint",
     "JointCollisionConstraint",
     "JointGoalConstraint",
+    "KeepAwayConstraint",
+    "PresentHandConstraint",
+    "ReachConstraint",
     "SceneCollisionConstraint",
     "StepConstraint",
     "TimeSpec",
