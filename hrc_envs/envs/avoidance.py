@@ -85,8 +85,6 @@ class AvoidanceEnv(HRCEnv):
     ==========================  ==================  =========================================
     argument                    default             meaning
     ==========================  ==================  =========================================
-    ``episode_count``           90                  episodes in the list (the held-out split
-                                                    yields 94-97 certified ones)
     ``human_goal_tolerance``    0.1                 palm-to-target distance (m) that counts
     ``robot_goal_tolerance``    0.2                 base-to-goal distance (m) that counts
     ``rewards``                 AvoidanceRewards()  reward weights
@@ -99,9 +97,6 @@ class AvoidanceEnv(HRCEnv):
 
     TASK_CLASS = AvoidanceTask
     task: AvoidanceTask
-    EPISODE_COUNT = 90
-    """The held-out split yields 94-97 certified avoidance episodes (list seeds 0, 1): the
-    default list is 90 (``baselines/results/rl/lists.md``)."""
 
     def __init__(
         self,
