@@ -246,9 +246,13 @@ def test_an_offered_palm_replaces_the_reach_by_meeting_it(env):
     assert ctrl._offered_palm(state) is None
 
 
-def test_goal_progress_and_yield_target_change_the_avoidance_goal():
+def test_the_avoidance_options_change_the_goal_the_clearance_and_the_arm():
     from hrc_envs.envs import AvoidanceEnv
-    from hrc_envs.plan.constraints import GoalConstraint, KeepAwayConstraint
+    from hrc_envs.plan.constraints import (
+        GoalConstraint,
+        JointCollisionConstraint,
+        KeepAwayConstraint,
+    )
 
     avoid = AvoidanceEnv(**env_kwargs("avoidance", "goal", horizon=ENV_STEPS))
     try:
@@ -282,6 +286,17 @@ def test_goal_progress_and_yield_target_change_the_avoidance_goal():
             if isinstance(c, GoalConstraint) and c.agent == "robot"
         ]
         assert float(np.hypot(*(goal.target.numpy() - spot))) == pytest.approx(far)
+        # avoid_clearance and avoid_arm: the avoidance's base clearance, a frozen arm
+        ctrl = controller(
+            method="initial", predictor=goal_predictor(), horizon=8, avoid_clearance=0.9,
+            avoid_arm=False,
+        )  # fmt: skip
+        ctrl.reset(0, info)
+        problem = ctrl._plan_problem
+        (joint,) = [c for c in problem.constraints if isinstance(c, JointCollisionConstraint)]
+        assert joint.distance == 0.9
+        upper = problem.bounds()[1].reshape(8, 7)
+        assert np.all(upper[:, 2:] < 1e-6) and np.all(upper[:, :2] > 0.5)
     finally:
         avoid.close()
 
@@ -328,6 +343,8 @@ def test_bad_arguments_name_what_is_valid():
         TrajOptController(goal_progress=0.0)
     with pytest.raises(InvalidInputError, match="yield_target"):
         TrajOptController(yield_target=-1.0)
+    with pytest.raises(InvalidInputError, match="avoid_clearance"):
+        TrajOptController(avoid_clearance=0.0)
     with pytest.raises(InvalidInputError, match="info\\['task'\\]"):
         controller().reset(0, {})
     with pytest.raises(UnknownNameError, match="valid: handover, avoidance"):

@@ -302,6 +302,10 @@ class TrajOptController:
             closer, moves out to that distance (the participant keeps 0.62 m from Pepper's
             base: a Pepper parked at its goal beside the human's target would keep the human
             from it); None: no such rule.
+        avoid_clearance: (avoidance) the bases' clearance (m) of the avoidance task's
+            joint-collision constraint instead of ``clearance`` (None: ``clearance``).
+        avoid_arm: (avoidance) plan Pepper's arm too (default); False: the arm's planned
+            velocities are bounded to zero (the base alone avoids the human).
         goal_progress: (avoidance) with a goal further than the horizon can reach, Pepper's base
             goal at the plan's end is relaxed to "this much (m) closer to the goal than now"
             (the tolerance ``max(0.1, distance - goal_progress)``); None: the thesis's 0.1 m at
@@ -345,6 +349,8 @@ class TrajOptController:
         meet_from: int = 20,
         env_limits: bool = False,
         yield_target: float | None = None,
+        avoid_clearance: float | None = None,
+        avoid_arm: bool = True,
         goal_progress: float | None = None,
         warm_start: bool = True,
         seed: int = 0,
@@ -390,6 +396,9 @@ class TrajOptController:
             yield_target, "yield_target", "None or a positive distance in m", optional=True
         )
         check_number(offer_distance, "offer_distance", "a positive distance in m")
+        check_number(
+            avoid_clearance, "avoid_clearance", "None or a positive distance in m", optional=True
+        )
         if not (isinstance(present_facing, int | float) and -1.0 <= present_facing <= 1.0):
             raise InvalidInputError(
                 f"present_facing must be a cosine in [-1, 1], got {present_facing!r}"
@@ -460,6 +469,8 @@ class TrajOptController:
         self.meet_from = meet_from
         self.env_limits = bool(env_limits)
         self.yield_target = None if yield_target is None else float(yield_target)
+        self.avoid_clearance = None if avoid_clearance is None else float(avoid_clearance)
+        self.avoid_arm = bool(avoid_arm)
         self._reached = False
         self.goal_progress = None if goal_progress is None else float(goal_progress)
         self.warm_start = bool(warm_start)
@@ -630,6 +641,9 @@ class TrajOptController:
         from hrc_envs.plan.solver import SolverOptions, solve
         from hrc_envs.plan.tasks import TaskConfig
 
+        clearance = self.clearance
+        if self.avoid_clearance is not None and state.get("task") == "avoidance":
+            clearance = self.avoid_clearance
         distance = self.handover_distance
         if distance is None:
             distance = 0.5 * float(state.get("handover_distance", 0.1))
@@ -638,7 +652,7 @@ class TrajOptController:
             handover_distance=distance,
             robot_radius=self.robot_radius,
             human_bound=self.human_bound,
-            **({} if self.clearance is None else {"clearance": self.clearance}),
+            **({} if clearance is None else {"clearance": clearance}),
         )
         predictor = self._get_predictor()
         goal = state.get("human_goal") if predictor.takes_goal else None
@@ -677,6 +691,15 @@ class TrajOptController:
         iterations = self.first_max_iter if first and self.first_max_iter else self.max_iter
         options = SolverOptions(max_iter=iterations, max_wall_time=self.time_limit)
         limit = self._scale if self.env_limits else None
+        if not self.avoid_arm and task.name == "avoidance":  # the arm stays where it is
+            from hrc_envs.kinematics.pepper import PepperKinematics
+
+            base = np.asarray(self._scale if limit is None else limit, dtype=float).copy()
+            if limit is None:
+                kin = PepperKinematics()
+                base = np.array([float(kin.base_speed_limit), float(kin.yaw_rate_limit), *base[2:]])
+            base[2:] = 1e-9
+            limit = base
         if self.method == "initial":
             # predict, then plan: the human is its uncontrolled prediction, the robot plans its
             # own and the joint constraints around it (warm-started like the co-optimisation)
