@@ -1,4 +1,5 @@
-"""Scripted baselines: drive to the goal (avoidance) or to a handover point and reach (handover).
+"""Scripted baselines: drive to the goal (avoidance) or to a handover point and reach (handover;
+in a pick-before-handover, once the human holds the object).
 
 They use no prediction: the handover point is placed in front of the human's *current* right palm and
 the robot ignores where the human is going. They are the baselines the planner must beat.
@@ -90,6 +91,10 @@ class ScriptedController:
             action[0], action[1] = self._drive(robot, np.asarray(task["robot_goal"]), None)
             return action
         palm = self._human_palm(task)
+        if task["task"] == "pick_handover" and task.get("object_holder") is None:
+            # the pick is the human's: face it and wait until it holds the object
+            _, action[1] = self._drive(robot, robot[:2], palm[:2])
+            return action
         away = robot[:2] - palm[:2]
         stop = palm[:2] + self.standoff * away / max(float(np.linalg.norm(away)), 1e-6)
         action[0], action[1] = self._drive(robot, stop, palm[:2])
