@@ -297,6 +297,15 @@ def test_the_avoidance_options_change_the_goal_the_clearance_and_the_arm():
         assert joint.distance == 0.9
         upper = problem.bounds()[1].reshape(8, 7)
         assert np.all(upper[:, 2:] < 1e-6) and np.all(upper[:, :2] > 0.5)
+        # avoid_goal="task": the planning predictor is given the human's palm target
+        ctrl = controller(
+            method="initial", predictor=goal_predictor(), horizon=8, avoid_goal="task"
+        )
+        ctrl.reset(0, info)
+        goal = np.asarray(ctrl._plan_problem.human_model.goal, dtype=float).reshape(-1)
+        target = np.asarray(state["human_palm_target"])
+        np.testing.assert_allclose(goal[:5], [*target, *target[:2]])
+        assert goal[5] == pytest.approx(float(state["human_goal"][5]))
     finally:
         avoid.close()
 
@@ -345,6 +354,8 @@ def test_bad_arguments_name_what_is_valid():
         TrajOptController(yield_target=-1.0)
     with pytest.raises(InvalidInputError, match="avoid_clearance"):
         TrajOptController(avoid_clearance=0.0)
+    with pytest.raises(UnknownNameError, match="env, task"):
+        TrajOptController(avoid_goal="far")
     with pytest.raises(InvalidInputError, match="info\\['task'\\]"):
         controller().reset(0, {})
     with pytest.raises(UnknownNameError, match="valid: handover, avoidance"):

@@ -306,6 +306,10 @@ class TrajOptController:
             joint-collision constraint instead of ``clearance`` (None: ``clearance``).
         avoid_arm: (avoidance) plan Pepper's arm too (default); False: the arm's planned
             velocities are bounded to zero (the base alone avoids the human).
+        avoid_goal: (avoidance) the goal a goal-conditioned planning predictor is given:
+            ``"env"`` (default) the env's ``human_goal`` (the goal the participant steps its
+            predictor with, a point just ahead on its way), ``"task"`` the human's palm target
+            (``human_palm_target``) as palm goal and, on the floor, as base goal.
         goal_progress: (avoidance) with a goal further than the horizon can reach, Pepper's base
             goal at the plan's end is relaxed to "this much (m) closer to the goal than now"
             (the tolerance ``max(0.1, distance - goal_progress)``); None: the thesis's 0.1 m at
@@ -351,6 +355,7 @@ class TrajOptController:
         yield_target: float | None = None,
         avoid_clearance: float | None = None,
         avoid_arm: bool = True,
+        avoid_goal: str = "env",
         goal_progress: float | None = None,
         warm_start: bool = True,
         seed: int = 0,
@@ -471,6 +476,9 @@ class TrajOptController:
         self.yield_target = None if yield_target is None else float(yield_target)
         self.avoid_clearance = None if avoid_clearance is None else float(avoid_clearance)
         self.avoid_arm = bool(avoid_arm)
+        if avoid_goal not in ("env", "task"):
+            raise UnknownNameError(f"unknown avoid_goal {avoid_goal!r}; valid: env, task")
+        self.avoid_goal = avoid_goal
         self._reached = False
         self.goal_progress = None if goal_progress is None else float(goal_progress)
         self.warm_start = bool(warm_start)
@@ -656,6 +664,11 @@ class TrajOptController:
         )
         predictor = self._get_predictor()
         goal = state.get("human_goal") if predictor.takes_goal else None
+        target = state.get("human_palm_target")
+        if self.avoid_goal == "task" and goal is not None and target is not None:
+            if state.get("task") == "avoidance":  # the human's task goal, not its next step's
+                target = np.asarray(target, dtype=float)
+                goal = np.array([*target, *target[:2], float(np.asarray(goal)[5])])
         if predictor.takes_goal and goal is None:
             raise InvalidInputError(
                 "the planning predictor is goal-conditioned but info['task'] has no human_goal"
