@@ -85,10 +85,11 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--episode-seed", type=int, default=0, help="seed of the held-out list")
     p.add_argument(
         "--trajopt-json",
-        type=Path,
+        nargs="+",
         default=None,
-        help="trajopt rows from an hrc-envs rollout --controller trajopt --json file "
-        "(the planner is too slow to rerun here)",
+        metavar="[LABEL=]PATH",
+        help="trajopt rows from hrc-envs rollout --controller trajopt --out files (the planner "
+        "is too slow to rerun here); LABEL names the row (default trajopt)",
     )
     args = p.parse_args(argv)
     env_kwargs = {"episode_seed": args.episode_seed, "episode_count": args.episodes}
@@ -119,16 +120,18 @@ def main(argv: list[str] | None = None) -> None:
         results = _relabel(_two_agent(args.env, args.episodes, args.two_agent), "two-agent")
         summaries.append(summarize(results))
         episodes["two-agent"] = results_to_json(results)
-    trajopt = args.trajopt_json
-    if trajopt is None:
+    if not args.trajopt_json:
         skipped.append("trajopt: no --trajopt-json given")
-    elif trajopt.is_file():
+    for item in args.trajopt_json or ():
+        label, _, name = item.rpartition("=")
+        label, trajopt = label or "trajopt", Path(name)
+        if not trajopt.is_file():
+            skipped.append(f"{label}: no {trajopt} yet")
+            continue
         results = _from_json(trajopt)[: args.episodes]
         if results:
-            summaries.append(summarize(_relabel(results, "trajopt")))
-            commands.append(f"(trajopt rows read from {trajopt})")
-    else:
-        skipped.append(f"trajopt: no {trajopt} yet")
+            summaries.append(summarize(_relabel(results, label)))
+            commands.append(f"({label} rows read from {trajopt}: {len(results)} episodes)")
     table = format_table(summaries)
     print(table)
     args.out.mkdir(parents=True, exist_ok=True)
