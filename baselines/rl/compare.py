@@ -89,7 +89,8 @@ def main(argv: list[str] | None = None) -> None:
         default=None,
         metavar="[LABEL=]PATH",
         help="trajopt rows from hrc-envs rollout --controller trajopt --out files (the planner "
-        "is too slow to rerun here); LABEL names the row (default trajopt)",
+        "is too slow to rerun here); LABEL names the row (default trajopt); files with the same "
+        "label are one row, their episodes in the order given",
     )
     args = p.parse_args(argv)
     env_kwargs = {"episode_seed": args.episode_seed, "episode_count": args.episodes}
@@ -122,16 +123,23 @@ def main(argv: list[str] | None = None) -> None:
         episodes["two-agent"] = results_to_json(results)
     if not args.trajopt_json:
         skipped.append("trajopt: no --trajopt-json given")
-    for item in args.trajopt_json or ():
+    planned: dict[str, tuple[list[EpisodeResult], list[str]]] = {}
+    for item in args.trajopt_json or ():  # a label given twice: its files' episodes in order
         label, _, name = item.rpartition("=")
         label, trajopt = label or "trajopt", Path(name)
         if not trajopt.is_file():
             skipped.append(f"{label}: no {trajopt} yet")
             continue
-        results = _from_json(trajopt)[: args.episodes]
+        rows, files = planned.setdefault(label, ([], []))
+        rows.extend(_from_json(trajopt))
+        files.append(str(trajopt))
+    for label, (rows, files) in planned.items():
+        results = rows[: args.episodes]
         if results:
             summaries.append(summarize(_relabel(results, label)))
-            commands.append(f"({label} rows read from {trajopt}: {len(results)} episodes)")
+            commands.append(
+                f"({label} rows read from {' + '.join(files)}: {len(results)} episodes)"
+            )
     table = format_table(summaries)
     print(table)
     args.out.mkdir(parents=True, exist_ok=True)

@@ -51,7 +51,9 @@ def main(argv: list[str] | None = None) -> dict:
     missing = [str(path) for path in policies if not path.is_file()]
     if missing:
         raise InvalidInputError(f"no final policy in: {', '.join(missing)} (train.py --out)")
-    env = gymnasium.make(args.env, episode_count=args.episodes, episode_seed=args.episode_seed)
+    env = gymnasium.make(
+        args.env, episodes="test", episode_count=args.episodes, episode_seed=args.episode_seed
+    )
     summaries, episodes, rates = [], {}, []
     copies = args.out / f"seeds_{task}"
     for run, path in zip(args.runs, policies, strict=True):

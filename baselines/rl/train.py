@@ -98,8 +98,8 @@ def build_model(algo: str, env: Any, seed: int, net: list[int], out: Path, args:
     )
 
 
-def plot_curve(out: Path, title: str) -> None:
-    """``curve.png``: held-out success rate and return against environment steps."""
+def plot_curve(out: Path, title: str, split: str = "val") -> None:
+    """``curve.png``: success rate and return on the ``split`` list against environment steps."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -111,8 +111,8 @@ def plot_curve(out: Path, title: str) -> None:
     steps = [int(r["timesteps"]) for r in rows]
     fig, (a, b) = plt.subplots(1, 2, figsize=(9, 3.2))
     a.plot(steps, [float(r["success_rate"]) for r in rows], marker="o")
-    a.set(xlabel="environment steps", ylabel="success rate (held-out)", ylim=(-0.05, 1.05))
-    b.plot(steps, [float(r["mean_return"]) for r in rows], marker="o", label="held-out eval")
+    a.set(xlabel="environment steps", ylabel=f"success rate ({split} list)", ylim=(-0.05, 1.05))
+    b.plot(steps, [float(r["mean_return"]) for r in rows], marker="o", label=f"{split} eval")
     progress = out / "progress.csv"
     if progress.is_file():
         train = [r for r in csv.DictReader(progress.open()) if r.get("rollout/ep_rew_mean")]
@@ -249,7 +249,11 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         + " ".join(sys.argv[1:] if argv is None else argv),
     }
     (out / f"{name}.json").write_text(json.dumps(meta, indent=2))
-    plot_curve(out, f"{args.algo.upper()} on {args.env} ({args.n_envs} envs, seed {args.seed})")
+    plot_curve(
+        out,
+        f"{args.algo.upper()} on {args.env} ({args.n_envs} envs, seed {args.seed})",
+        args.eval_split,
+    )
     if args.ship:
         POLICY_DIR.mkdir(parents=True, exist_ok=True)
         for suffix in (".zip", "_obsnorm.npz", ".json"):
