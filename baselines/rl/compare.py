@@ -116,6 +116,7 @@ def main(argv: list[str] | None = None) -> None:
         episodes[name] = results_to_json(results)
         commands.append(
             f"hrc-envs rollout --env {args.env} --controller {name} --episodes {args.episodes}"
+            + (f" --episode-seed {args.episode_seed}" if args.episode_seed else "")
         )
     if args.two_agent is not None and (args.two_agent / "robot.zip").is_file():
         results = _relabel(_two_agent(args.env, args.episodes, args.two_agent), "two-agent")
