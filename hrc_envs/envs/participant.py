@@ -15,7 +15,10 @@ it is good at, the body's motion, and puts three layers around it:
    Dijkstra on a 0.1 m grid), around Pepper (a social-force term, Helbing & Molnar 1995), off
    the furniture's footprints, and never into Pepper's keep-clear disc: a hard projection keeps
    the base centre :attr:`ParticipantSettings.keep_clear` from Pepper's base centre, so a
-   contact can only happen when Pepper drives into the human.
+   contact can only happen when Pepper drives into the human. On its recorded way it trusts the
+   way (the recorded participant walked closer to the furniture than the grid's clearance);
+   when a *moving* Pepper blocks it and the way round is more than
+   :attr:`ParticipantSettings.detour` longer, it waits for Pepper to pass.
 3. **Body**: the predictor (stepped with the navigation's next waypoint as its goal) gives the
    posture (all joint angles and the pelvis height); it is re-encoded from the human's actual
    last second every :attr:`ParticipantSettings.reencode_every` steps, so it never runs far
@@ -140,8 +143,9 @@ def hand_presented(world, settings: ParticipantSettings) -> bool:
 class HandoverIntent:
     """The giver: walks to :attr:`ParticipantSettings.handover_distance` in front of Pepper,
     faces it, and, once standing there while Pepper presents its hand, reaches for Pepper's palm
-    (within its reach) and holds the offer until Pepper takes the object or
-    :attr:`ParticipantSettings.offer_timeout` passes; then it stands with its arm down."""
+    (within its reach) and holds the offer, and its place (Pepper may come closer), until Pepper
+    takes the object or :attr:`ParticipantSettings.offer_timeout` passes; then it stands with
+    its arm down."""
 
     def __init__(self, settings: ParticipantSettings) -> None:
         self.settings = settings
