@@ -68,7 +68,10 @@ def evaluate_policy(
 def build_model(algo: str, env: Any, seed: int, net: list[int], out: Path, args: Any) -> Any:
     import stable_baselines3 as sb3
 
-    kwargs: dict[str, Any] = {"policy_kwargs": {"net_arch": net}, "seed": seed, "device": "cpu"}
+    policy: dict[str, Any] = {"net_arch": net}
+    if args.log_std_init is not None:
+        policy["log_std_init"] = args.log_std_init
+    kwargs: dict[str, Any] = {"policy_kwargs": policy, "seed": seed, "device": "cpu"}
     if algo == "ppo":
         return sb3.PPO(
             "MlpPolicy",
@@ -143,6 +146,12 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     p.add_argument("--lr", type=float, default=3e-4)
     p.add_argument("--n-steps", type=int, default=128, help="PPO rollout length per sub-env")
     p.add_argument("--batch-size", type=int, default=256, help="PPO minibatch")
+    p.add_argument(
+        "--log-std-init",
+        type=float,
+        default=None,
+        help="initial log standard deviation of the Gaussian policy (default: SB3's, 0.0)",
+    )
     p.add_argument("--gradient-steps", type=int, default=1, help="SAC gradient steps per step")
     p.add_argument("--eval-every", type=int, default=20_000)
     p.add_argument("--eval-episodes", type=int, default=20)
