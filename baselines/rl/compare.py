@@ -24,6 +24,7 @@ from typing import Any
 
 import hrc_envs  # noqa: F401
 from hrc_envs.controllers.sb3 import POLICY_DIR, SB3Controller
+from hrc_envs.envs.registration import ENV_TASKS
 from hrc_envs.errors import UnknownNameError
 from hrc_envs.eval.rollout import (
     EpisodeResult,
@@ -36,11 +37,7 @@ from hrc_envs.eval.rollout import (
 
 ROOT = Path(__file__).resolve().parents[2]
 OUT = ROOT / "baselines" / "results" / "rl"
-TASKS = {
-    "HRC-Handover-v0": "handover",
-    "HRC-Avoidance-v0": "avoidance",
-    "HRC-PickHandover-v0": "pick_handover",
-}
+TASKS = ENV_TASKS
 
 
 def _from_json(path: Path) -> list[EpisodeResult]:

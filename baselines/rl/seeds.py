@@ -25,16 +25,13 @@ import numpy as np
 
 import hrc_envs  # noqa: F401
 from hrc_envs.controllers.sb3 import SB3Controller
+from hrc_envs.envs.registration import ENV_TASKS
 from hrc_envs.errors import InvalidInputError
 from hrc_envs.eval.rollout import format_table, results_to_json, run_episode, summarize
 
 ROOT = Path(__file__).resolve().parents[2]
 OUT = ROOT / "baselines" / "results" / "rl"
-TASKS = {
-    "HRC-Handover-v0": "handover",
-    "HRC-Avoidance-v0": "avoidance",
-    "HRC-PickHandover-v0": "pick_handover",
-}
+TASKS = ENV_TASKS
 
 
 def main(argv: list[str] | None = None) -> dict:

@@ -32,16 +32,12 @@ import numpy as np
 
 import hrc_envs  # noqa: F401
 from hrc_envs.controllers.sb3 import POLICY_DIR, HRCVecEnv, ObsNormalizer
-from hrc_envs.envs.registration import ENV_IDS
+from hrc_envs.envs.registration import ENV_IDS, ENV_TASKS
 from hrc_envs.envs.vector import HRCVectorEnv
 from hrc_envs.episodes import SPLITS
 from hrc_envs.errors import InvalidInputError, UnknownNameError
 
-TASKS = {
-    "HRC-Handover-v0": "handover",
-    "HRC-Avoidance-v0": "avoidance",
-    "HRC-PickHandover-v0": "pick_handover",
-}
+TASKS = ENV_TASKS
 
 
 def evaluate_policy(

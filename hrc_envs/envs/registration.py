@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import gymnasium
 
-__all__ = ["ENV_IDS", "VECTOR_ENTRY_POINTS", "register_envs"]
+__all__ = ["ENV_IDS", "ENV_TASKS", "VECTOR_ENTRY_POINTS", "register_envs"]
 
 ENV_IDS: dict[str, str] = {
     "HRC-Handover-v0": "hrc_envs.envs.handover:HandoverEnv",
@@ -12,6 +12,13 @@ ENV_IDS: dict[str, str] = {
     "HRC-PickHandover-v0": "hrc_envs.envs.pick_handover:PickHandoverEnv",
 }
 """Environment id -> entry point."""
+
+ENV_TASKS: dict[str, str] = {
+    "HRC-Handover-v0": "handover",
+    "HRC-Avoidance-v0": "avoidance",
+    "HRC-PickHandover-v0": "pick_handover",
+}
+"""The task name (``env.TASK``, the policy files' ``<algo>_<task>``) of each registered env."""
 
 VECTOR_ENTRY_POINTS: dict[str, str] = {
     "HRC-Handover-v0": "hrc_envs.envs.vector:handover_vector",
