@@ -296,17 +296,33 @@ def _crossing_on_free_floor(
         return None
     lo, hi = placement.crossing_length
     first = max(1, int(0.15 * frames))
+    # The 800 draws of the search, in order (each episode has its own generator, so what a
+    # draw is depends only on the draws before it); the tests then run on all of them at
+    # once and the first draw that passes them all is the crossing.
+    cell_x, cell_y = cells[:, 0], cells[:, 1]
+    starts, goals = [], []
     for _ in range(800):
         start = cells[int(rng.integers(len(cells)))] + rng.uniform(-0.05, 0.05, 2)
-        length = np.linalg.norm(cells - start, axis=-1)
+        dx, dy = cell_x - start[0], cell_y - start[1]
+        length = np.sqrt(dx * dx + dy * dy)
         options = np.flatnonzero((length >= lo) & (length <= hi))
         if not len(options):
             continue
-        goal = cells[int(rng.choice(options))] + rng.uniform(-0.05, 0.05, 2)
-        if not _crosses(start, goal, walked[first:]):
-            continue
-        if not _segment_free(sdf, start, goal, placement.clearance - 0.1):
-            continue
+        starts.append(start)  # (options[integers(n)] is what Generator.choice(options) draws)
+        goals.append(cells[options[rng.integers(len(options))]] + rng.uniform(-0.05, 0.05, 2))
+    if not starts:
+        return None
+    start_xy, goal_xy = np.array(starts), np.array(goals)
+    passing = _crosses(start_xy, goal_xy, walked[first:])
+    crossing = np.flatnonzero(passing)
+    if len(crossing):  # the furniture test, on the crossing draws only
+        along = np.linspace(0.0, 1.0, 21)[None, :, None]
+        points = start_xy[crossing, None] + along * (goal_xy - start_xy)[crossing, None]
+        clearance = sdf(torch.as_tensor(points.reshape(-1, 2), dtype=torch.float64))
+        free = clearance.numpy().reshape(len(crossing), -1).min(axis=1) >= placement.clearance - 0.1
+        passing[crossing] = free
+    for k in np.flatnonzero(passing):
+        start, goal = start_xy[k], goal_xy[k]
         stop = placement.stop_clearance
         if stop is not None and segment_distance(walked[-1:], start, goal) < stop:
             continue
@@ -319,9 +335,11 @@ def _crossing_on_free_floor(
     return None
 
 
-def _crosses(a: np.ndarray, b: np.ndarray, polyline: np.ndarray) -> bool:
-    """Whether the segment a-b intersects the polyline ``[k, 2]``."""
-    p, q = polyline[:-1], polyline[1:]
+def _crosses(a: np.ndarray, b: np.ndarray, polyline: np.ndarray) -> np.ndarray:
+    """For each segment ``a[i]-b[i]`` (``[n, 2]`` each), whether it intersects the polyline
+    ``[k, 2]`` (proper crossings; touching does not count)."""
+    p, q = polyline[None, :-1], polyline[None, 1:]
+    a, b = a[:, None], b[:, None]
 
     def side(u: np.ndarray, v: np.ndarray, w: np.ndarray) -> np.ndarray:
         return (v[..., 0] - u[..., 0]) * (w[..., 1] - u[..., 1]) - (v[..., 1] - u[..., 1]) * (
@@ -330,7 +348,7 @@ def _crosses(a: np.ndarray, b: np.ndarray, polyline: np.ndarray) -> bool:
 
     d1, d2 = side(a, b, p), side(a, b, q)
     d3, d4 = side(p, q, a), side(p, q, b)
-    return bool(np.any((d1 * d2 < 0) & (d3 * d4 < 0)))
+    return np.any((d1 * d2 < 0) & (d3 * d4 < 0), axis=1)
 
 
 def _candidates(

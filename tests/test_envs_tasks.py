@@ -84,3 +84,26 @@ def test_participant_placement_keeps_pepper_off_the_humans_way(task):
             back = float(np.hypot(*(way[-1] - ep.robot_start[:2]))) - HANDOVER_STANDOFF
             walk += max(0.0, back) / place.walk_pace + 1.5
         assert walk <= DEFAULT_HORIZON / FPS
+
+
+def test_a_damaged_list_cache_is_reported_and_made_again(tmp_path, monkeypatch):
+    from hrc_envs.envs import episode_lists
+
+    path = tmp_path / "handover-list.pkl"
+    monkeypatch.setattr(episode_lists, "_cache_file", lambda *args: path)
+    certified_episodes.cache_clear()
+    try:
+        first, _ = certified_episodes("handover", 2, 0, None, "test", DEFAULT_HORIZON)
+        assert path.is_file()
+        path.write_bytes(path.read_bytes()[:100])  # a torn file
+        certified_episodes.cache_clear()
+        with pytest.warns(RuntimeWarning, match="damaged"):
+            again, _ = certified_episodes("handover", 2, 0, None, "test", DEFAULT_HORIZON)
+        assert [(e.recording, e.start) for e in again] == [(e.recording, e.start) for e in first]
+        assert episode_lists._load(path) is not None  # written whole again
+        path.write_bytes(b"not a pickle")
+        certified_episodes.cache_clear()
+        with pytest.warns(RuntimeWarning, match="damaged"):
+            certified_episodes("handover", 1, 0, None, "test", DEFAULT_HORIZON)
+    finally:
+        certified_episodes.cache_clear()

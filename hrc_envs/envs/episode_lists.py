@@ -9,9 +9,11 @@ does not win is rejected; the list is the first ``count`` that it wins, so a sho
 prefix of a longer one with the same seed. The certificate (:class:`Certificate`) says how many
 candidates were played and rejected.
 
-Lists are cached on disk (under :func:`hrc_envs.data.synthetic.cache.cache_root`, keyed by task,
-split, seed, horizon, the data folder and :data:`LIST_VERSION`), because a list of 100 costs
-about a minute to certify. Bump :data:`LIST_VERSION` whenever the human, the oracle, the
+Lists are cached on disk, because a list of 100 costs about a minute to certify: under
+:func:`hrc_envs.data.synthetic.cache.cache_root`, keyed by task, split, seed, horizon, the data
+(folder, recordings' names, sizes and modification times), the placement's settings and
+:data:`LIST_VERSION`. Files are written atomically; a damaged one is reported (a
+``RuntimeWarning``) and made again. Bump :data:`LIST_VERSION` whenever the human, the oracle, the
 placement or the task rules change.
 """
 
@@ -22,6 +24,7 @@ import hashlib
 import math
 import os
 import pickle
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -68,12 +71,50 @@ class Certificate:
         return len(self.rejected) / self.played if self.played else 0.0
 
 
+def _data_fingerprint(directory: str) -> str:
+    """What the list depends on besides the code: the data folder, its recordings (names,
+    sizes and modification times: a regenerated or edited data set gets new lists) and the
+    placement's settings."""
+    parts = [directory, repr(PARTICIPANT_PLACEMENT)]
+    folder = Path(directory)
+    if folder.is_dir():
+        for entry in sorted(folder.iterdir()):
+            if entry.suffix == ".hdf5":
+                stat = entry.stat()
+                parts.append(f"{entry.name}:{stat.st_size}:{stat.st_mtime_ns}")
+    return hashlib.sha1("\n".join(parts).encode("utf-8")).hexdigest()[:10]
+
+
 def _cache_file(task: str, split: str, seed: int, horizon: int, directory: str) -> Path:
     from hrc_envs.data.synthetic.cache import cache_root
 
-    digest = hashlib.sha1(directory.encode("utf-8")).hexdigest()[:10]
+    digest = _data_fingerprint(directory)
     name = f"{task}-{split}-seed{seed}-h{horizon}-{digest}-v{LIST_VERSION}.pkl"
     return cache_root() / "episode_lists" / name
+
+
+_STATE_KEYS = frozenset({"accepted", "played", "rejected", "exhausted"})
+
+
+def _load(path: Path) -> dict[str, Any] | None:
+    """The cached state of a list, or None when there is none; a damaged file is reported
+    (one warning) and made again."""
+    if not path.is_file():
+        return None
+    try:
+        with path.open("rb") as f:
+            state = pickle.load(f)
+        if not isinstance(state, dict) or set(state) != _STATE_KEYS:
+            raise ValueError("not an episode-list state")
+        return state
+    except Exception as exc:  # any damage: a torn, truncated or foreign file
+        warnings.warn(
+            f"the cached episode list {path} is damaged ({type(exc).__name__}: {exc}); "
+            "making it again",
+            RuntimeWarning,
+            stacklevel=3,
+        )
+        return None
 
 
 def _play(env: Any, index: int) -> bool:
@@ -130,13 +171,7 @@ def certified_episodes(
         data_dir = str(default_dataset())
     directory = str(Path(data_dir).resolve())
     path = _cache_file(task, split, seed, horizon, directory)
-    state: dict[str, Any] = {"accepted": [], "played": 0, "rejected": [], "exhausted": False}
-    if path.is_file():
-        try:
-            with path.open("rb") as f:
-                state = pickle.load(f)
-        except (OSError, pickle.UnpicklingError, EOFError):  # a torn file: make it again
-            pass
+    state = _load(path) or {"accepted": [], "played": 0, "rejected": [], "exhausted": False}
     want = math.inf if count is None else count
     if len(state["accepted"]) < want and not state["exhausted"]:
         recordings = _split_recordings(directory, split)
