@@ -234,3 +234,98 @@ def test_step_before_reset_and_bad_arguments_are_errors():
         HRCVectorEnv("HRC-Handover-v0", 1, episode_count=EPISODES, autoreset_mode="sometimes")
     with pytest.raises(UnknownNameError, match="HRC-Handover-v0"):
         HRCVectorEnv("HRC-Handoff-v0", 1)
+
+
+def _same(a, b) -> bool:
+    """Deep equality of batched infos (arrays by value and dtype, objects by value)."""
+    if isinstance(a, dict) or isinstance(b, dict):
+        return (
+            isinstance(a, dict)
+            and isinstance(b, dict)
+            and list(a) == list(b)
+            and all(_same(a[k], b[k]) for k in a)
+        )
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        if not (isinstance(a, np.ndarray) and isinstance(b, np.ndarray)):
+            return False
+        if a.dtype != b.dtype or a.shape != b.shape:
+            return False
+        if a.dtype == object:
+            return all(_same(x, y) for x, y in zip(a.ravel(), b.ravel(), strict=True))
+        return bool(np.array_equal(a, b, equal_nan=True))
+    if isinstance(a, tuple | list):
+        return type(a) is type(b) and len(a) == len(b) and all(map(_same, a, b))
+    if a is b:
+        return True
+    try:
+        return bool(a == b)
+    except (TypeError, ValueError):
+        return repr(a) == repr(b)
+
+
+def test_batched_infos_are_what_inserting_each_sub_env_info_in_turn_gives():
+    n = 3
+    vec = HRCVectorEnv(
+        "HRC-Handover-v0", n, episode_count=EPISODES, autoreset_mode="SameStep", horizon=12
+    )
+
+    def one_by_one(infos):
+        out: dict = {}
+        for i, info in enumerate(infos):
+            if info is not None:
+                out = vec._add_info(out, info, i)
+        return out
+
+    _, infos = vec.reset_list(seed=3)
+    assert _same(vec._batch_infos(infos), one_by_one(infos))
+    _, infos = vec.reset_list(options={"reset_mask": np.array([False, True, False])})
+    assert infos[0] is None and infos[2] is None
+    assert _same(vec._batch_infos(infos), one_by_one(infos))
+    rng = np.random.default_rng(4)
+    finals = 0
+    for _ in range(30):
+        *_, infos = vec.step_list(rng.uniform(-1, 1, (n, 8)))
+        finals += sum("final_info" in info for info in infos)
+        assert _same(vec._batch_infos(infos), one_by_one(infos))
+    assert finals >= n  # the final_obs / final_info entries were covered
+    # values that do not fit a typed array (a None after floats, a shape change) are boxed
+    mixed = [{"a": 1.5, "b": np.zeros(2)}, {"a": None, "b": np.zeros(3)}, None]
+    assert _same(vec._batch_infos(mixed), one_by_one(mixed))
+    vec.close()
+
+
+def test_sharded_vector_env_steps_as_single_envs_with_the_same_seeds():
+    """workers=2: sub-env 2 runs in a worker process; the transitions are still those of single
+    envs seeded seed + i, through episode ends (NEXT_STEP autoreset)."""
+    n = 3
+    vec = HRCVectorEnv("HRC-Handover-v0", n, workers=2, episode_count=EPISODES, horizon=20)
+    assert vec.workers == 2
+    with pytest.raises(HrcEnvsError, match="get_attr"):
+        _ = vec.envs
+    singles = _singles(n, horizon=20, max_episode_steps=20)
+    ends = _run_against_singles(vec, singles, 46, seed=11, rng=np.random.default_rng(1))
+    assert ends >= n
+    assert vec.get_attr("episode_index") == tuple(s.unwrapped.episode_index for s in singles)
+    assert vec.call("human_heading") is not None
+    vec.set_attr("handover_distance", [0.1, 0.2, 0.3])
+    assert vec.get_attr("handover_distance") == (0.1, 0.2, 0.3)
+    _, info = vec.reset(seed=0, options={"episode": [1, 2, 3]})
+    assert info["task"]["episode"].tolist() == [1, 2, 3]
+    vec.close()
+
+
+def test_a_worker_error_is_raised_in_the_caller_not_a_hang():
+    with pytest.raises(InvalidInputError, match="horizon"):
+        HRCVectorEnv("HRC-Handover-v0", 2, workers=2, episode_count=EPISODES, horizon=0)
+    vec = HRCVectorEnv("HRC-Handover-v0", 2, workers=2, episode_count=EPISODES)
+    vec.reset(seed=0)
+    with pytest.raises(AttributeError, match="no_such_method"):
+        vec.call("no_such_method")  # raised here and in the worker: both answers gathered
+    with pytest.raises(AttributeError, match=r"shard 1 .*traceback"):
+        vec._remote(1).request("call_with", "no_such_method", (), {})
+    obs, *_ = vec.step(np.zeros((2, 8)))  # the shards are still in step
+    assert obs.shape == (2, vec.single_observation_space.shape[0])
+    vec._remote(1)._process.kill()
+    with pytest.raises(HrcEnvsError, match="died"):
+        vec.step(np.zeros((2, 8)))
+    vec.close()

@@ -26,11 +26,22 @@ an episode's end resets that sub-env and returns its first observation with rewa
 in ``info["final_obs"]`` / ``info["final_info"]``) and ``DISABLED``. :meth:`HRCVectorEnv.step_list`
 returns per-sub-env info dicts instead of gymnasium's batched info (what stable-baselines3's
 ``VecEnv`` adapter, :class:`hrc_envs.controllers.sb3.HRCVecEnv`, uses).
+
+**Cores.** ``workers=k`` (default 1) splits the sub-envs into ``k`` contiguous shards stepped at
+the same time: shard 0 in this process, the others each in a worker process
+(:mod:`hrc_envs.envs.shards`) as an in-process vector env of their rows (one batched predictor
+call per shard and step). The transitions are the same as with ``workers=1`` (sub-env ``i`` is
+still seeded ``s + i``); only the predictor's batch is per shard. Processes, not threads: most of a
+step is Python that holds the GIL (``benchmarks/vector_scaling.py`` prints the profile). With
+``workers > 1`` the sub-env objects live in the workers, so :attr:`HRCVectorEnv.envs` is not
+available; use :meth:`~HRCVectorEnv.call`, :meth:`~HRCVectorEnv.get_attr` and
+:meth:`~HRCVectorEnv.set_attr`.
 """
 
 from __future__ import annotations
 
 import importlib
+import itertools
 from collections.abc import Sequence
 from typing import Any
 
@@ -41,7 +52,8 @@ from gymnasium.vector.utils import batch_space, concatenate, create_empty_array
 from hrc_envs.envs.base import ACTION_DIM, ACTION_TOLERANCE, HRCEnv
 from hrc_envs.envs.humans import HUMAN_CONTROLLERS, GoalHumanBatch, resolve_predictor
 from hrc_envs.envs.registration import ENV_IDS, MAX_EPISODE_STEPS
-from hrc_envs.errors import InvalidInputError, UnknownNameError
+from hrc_envs.envs.shards import ShardProcess
+from hrc_envs.errors import HrcEnvsError, InvalidInputError, UnknownNameError
 from hrc_envs.predict.base import MotionPredictor
 
 __all__ = [
@@ -51,6 +63,10 @@ __all__ = [
     "make_vector_env",
     "pick_handover_vector",
 ]
+
+
+_SCALARS = (int, float, bool)
+"""Python scalar types a batched info keeps in a typed array (as gymnasium's vector envs)."""
 
 
 def _env_class(env_id: str) -> type[HRCEnv]:
@@ -70,15 +86,19 @@ class HRCVectorEnv(VectorEnv):
             ``TimeLimit`` (default: the registered 40; None: only the env's own ``horizon``).
         autoreset_mode: ``"NextStep"`` (default), ``"SameStep"`` or ``"Disabled"`` (or an
             :class:`gymnasium.vector.AutoresetMode`).
+        workers: shards stepped in parallel (default 1: everything in this process; at most
+            ``num_envs``); shard 0 runs here, each other one in a spawned worker process. About
+            the number of free cores is the useful most.
         **env_kwargs: passed to every sub-env (``human``, ``horizon``, ``episodes``, ...); a
             ``predictor`` spec is resolved once and the model shared.
 
     Attributes:
-        envs: the sub-envs (:class:`~hrc_envs.envs.base.HRCEnv`, unwrapped).
-        predictor: the shared predictor (None for a ``replay`` human).
+        envs: the sub-envs (:class:`~hrc_envs.envs.base.HRCEnv`, unwrapped; ``workers=1`` only).
+        predictor: the shared predictor (None for a ``replay`` human; shard 0's with workers).
         batched: whether the humans are stepped in one batched call (``goal`` human).
         humans: the sub-envs' humans as one :class:`~hrc_envs.envs.humans.GoalHumanBatch` (None
-            unless batched).
+            unless batched; shard 0's humans with workers).
+        workers: the number of shards.
     """
 
     def __init__(
@@ -88,10 +108,13 @@ class HRCVectorEnv(VectorEnv):
         *,
         max_episode_steps: int | None = MAX_EPISODE_STEPS,
         autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
+        workers: int = 1,
         **env_kwargs: Any,
     ) -> None:
         if isinstance(num_envs, bool) or not isinstance(num_envs, int | np.integer) or num_envs < 1:
             raise InvalidInputError(f"num_envs must be an int >= 1, got {num_envs!r}")
+        if isinstance(workers, bool) or not isinstance(workers, int | np.integer) or workers < 1:
+            raise InvalidInputError(f"workers must be an int >= 1, got {workers!r}")
         if max_episode_steps is not None and (
             isinstance(max_episode_steps, bool)
             or not isinstance(max_episode_steps, int | np.integer)
@@ -113,6 +136,12 @@ class HRCVectorEnv(VectorEnv):
             raise UnknownNameError(
                 f"unknown human controller {human!r}; valid: {', '.join(HUMAN_CONTROLLERS)}."
             )
+        self.workers = min(int(workers), int(num_envs))
+        self._shards: list[HRCVectorEnv | ShardProcess] = []
+        self._bounds: list[tuple[int, int]] = []
+        if self.workers > 1:
+            self._start_shards(env_id, int(num_envs), max_episode_steps, mode, env_kwargs)
+            return
         kind = HUMAN_CONTROLLERS[human].predictor_kind
         needs_model = kind is not None or env_kwargs.get("forecast_every", 0)
         self.predictor: MotionPredictor | None = None
@@ -124,7 +153,7 @@ class HRCVectorEnv(VectorEnv):
         self.num_envs = int(num_envs)
         self.max_episode_steps = None if max_episode_steps is None else int(max_episode_steps)
         self.autoreset_mode = mode
-        self.envs: list[HRCEnv] = [cls(**env_kwargs) for _ in range(self.num_envs)]
+        self._envs: list[HRCEnv] = [cls(**env_kwargs) for _ in range(self.num_envs)]
         self.batched = human in ("goal", "blind")
         self.humans: GoalHumanBatch | None = None
         if self.batched:  # every sub-env keeps its own GoalHuman; the batch steps them all
@@ -133,8 +162,11 @@ class HRCVectorEnv(VectorEnv):
         first = self.envs[0]
         self.metadata = {**type(first).metadata, "autoreset_mode": mode}
         self.render_mode = first.render_mode
-        self.single_observation_space = first.observation_space
-        self.single_action_space = first.action_space
+        self._set_spaces(first.observation_space, first.action_space)
+
+    def _set_spaces(self, observation_space: Any, action_space: Any) -> None:
+        self.single_observation_space = observation_space
+        self.single_action_space = action_space
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self._observations = create_empty_array(
@@ -147,6 +179,58 @@ class HRCVectorEnv(VectorEnv):
         self._goals = np.zeros((self.num_envs, 6))  # each sub-env's next human goal
         self._np_random_seed = None
 
+    def _start_shards(
+        self,
+        env_id: str,
+        n: int,
+        max_episode_steps: int | None,
+        mode: AutoresetMode,
+        env_kwargs: dict[str, Any],
+    ) -> None:
+        """Shard 0 here, the others in worker processes (started first, so they build their
+        sub-envs while this process builds its own)."""
+        edges = np.linspace(0, n, self.workers + 1).round().astype(int)
+        self._bounds = [(int(a), int(b)) for a, b in itertools.pairwise(edges)]
+        kwargs = {
+            **env_kwargs,
+            "max_episode_steps": max_episode_steps,
+            "autoreset_mode": mode.value,
+        }
+        remotes: list[ShardProcess] = []
+        try:
+            for k, (lo, hi) in enumerate(self._bounds[1:], start=1):
+                remotes.append(ShardProcess(env_id, hi - lo, kwargs, k, lo))
+            lo, hi = self._bounds[0]
+            local = HRCVectorEnv(env_id, hi - lo, workers=1, **kwargs)
+            for remote in remotes:
+                remote.started()
+        except BaseException:
+            for remote in remotes:
+                remote.close(timeout=1.0)
+            raise
+        self._shards = [local, *remotes]
+        self.predictor = local.predictor
+        self.batched = local.batched
+        self.humans = local.humans
+        self.env_id = env_id
+        self.num_envs = n
+        self.max_episode_steps = local.max_episode_steps
+        self.autoreset_mode = mode
+        self.metadata = dict(local.metadata)
+        self.render_mode = local.render_mode
+        self._set_spaces(local.single_observation_space, local.single_action_space)
+
+    @property
+    def envs(self) -> list[HRCEnv]:
+        """The sub-envs (``workers=1`` only: with workers they live in other processes)."""
+        if self._shards:
+            raise HrcEnvsError(
+                f"this vector env runs its sub-envs in {self.workers} shards (workers="
+                f"{self.workers}), so they are not objects of this process; use call(), "
+                "get_attr() or set_attr(), or workers=1"
+            )
+        return self._envs
+
     # ------------------------------------------------------------------ gymnasium API
 
     def reset(
@@ -158,6 +242,16 @@ class HRCVectorEnv(VectorEnv):
         """Reset sub-envs: ``seed`` int -> ``seed + i``, or one per sub-env; ``options`` go to
         every sub-env, except ``"reset_mask"`` (bool ``[num_envs]``: reset only those) and an
         ``"episode"`` given as a sequence (one episode index per sub-env)."""
+        obs, infos = self.reset_list(seed=seed, options=options)
+        return obs, self._batch_infos(infos)
+
+    def reset_list(
+        self,
+        seed: int | Sequence[int | None] | None = None,
+        options: dict[str, Any] | None = None,
+    ) -> tuple[Any, list[dict[str, Any] | None]]:
+        """As :meth:`reset`, but the infos as a list of per-sub-env dicts (None for a sub-env
+        that ``reset_mask`` left alone)."""
         n = self.num_envs
         if seed is None or isinstance(seed, int | np.integer):
             seeds: list[int | None] = [None if seed is None else int(seed) + i for i in range(n)]
@@ -187,6 +281,8 @@ class HRCVectorEnv(VectorEnv):
                     f"{len(episodes)}"
                 )
         infos: list[dict[str, Any] | None] = [None] * n
+        if self._shards:
+            return self._reset_shards(seeds, mask, episodes, options)
         rows = [int(i) for i in np.flatnonzero(mask)]
         for i in rows:
             sub_options = dict(options)
@@ -194,19 +290,52 @@ class HRCVectorEnv(VectorEnv):
                 sub_options["episode"] = episodes[i]
             self._obs_list[i], infos[i] = self._reset_one(i, seeds[i], sub_options)
         self._autoreset[mask] = False
-        vector_info: dict[str, Any] = {}
-        for i in rows:
-            vector_info = self._add_info(vector_info, infos[i], i)
-        return self._batch_observations(), vector_info
+        return self._batch_observations(), infos
+
+    def _reset_shards(
+        self,
+        seeds: list[int | None],
+        mask: np.ndarray,
+        episodes: Any,
+        options: dict[str, Any],
+    ) -> tuple[Any, list[dict[str, Any] | None]]:
+        """:meth:`reset_list` over the shards (the workers' first, then shard 0 meanwhile)."""
+        calls: list[tuple[int, list[int | None], dict[str, Any]]] = []
+        for k, (lo, hi) in enumerate(self._bounds):
+            if not mask[lo:hi].any():
+                continue
+            sub_options = {**options, "reset_mask": mask[lo:hi].copy()}
+            if isinstance(episodes, list):
+                sub_options["episode"] = episodes[lo:hi]
+            calls.append((k, seeds[lo:hi], sub_options))
+        for k, sub_seeds, sub_options in calls:
+            if k > 0:
+                self._remote(k).send("reset", sub_seeds, sub_options)
+        results: dict[int, Any] = {}
+        errors: list[BaseException] = []
+        for k, sub_seeds, sub_options in sorted(calls, key=lambda c: c[0] == 0, reverse=True):
+            try:
+                if k == 0:
+                    results[k] = self._local.reset_list(sub_seeds, sub_options)
+                else:
+                    results[k] = self._remote(k).receive()
+            except BaseException as exc:  # gather every worker's answer before raising
+                errors.append(exc)
+        infos: list[dict[str, Any] | None] = [None] * self.num_envs
+        for k, (obs, shard_infos) in results.items():
+            lo, hi = self._bounds[k]
+            self._put_observations(lo, hi, obs)
+            infos[lo:hi] = shard_infos
+            self._needs_reset[lo:hi] &= ~mask[lo:hi]
+            self._autoreset[lo:hi] &= ~mask[lo:hi]
+        if errors:
+            raise errors[0]
+        return self._copy_observations(), infos
 
     def step(self, actions: Any) -> tuple[Any, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         """One step of every sub-env (batched info as gymnasium's vector envs)."""
         obs, rewards, terms, truncs, infos = self.step_list(actions)
-        vector_info: dict[str, Any] = {}
-        for i, info in enumerate(infos):
-            if info is not None:
-                vector_info = self._add_info(vector_info, info, i)
-        return obs, rewards, terms, truncs, vector_info
+        return obs, rewards, terms, truncs, self._batch_infos(infos)
 
     def step_list(
         self, actions: Any
@@ -229,6 +358,8 @@ class HRCVectorEnv(VectorEnv):
             if self.autoreset_mode == AutoresetMode.NEXT_STEP
             else np.zeros(n, dtype=bool)
         )
+        if self._shards:
+            return self._step_shards(actions)
         stepping = [i for i in range(n) if not resetting[i]]
         if self.batched and stepping:
             self._step_humans(stepping)
@@ -257,24 +388,112 @@ class HRCVectorEnv(VectorEnv):
             self._autoreset[:] = False
         return self._batch_observations(), rewards, terms, truncs, infos
 
+    def _step_shards(
+        self, actions: np.ndarray
+    ) -> tuple[Any, np.ndarray, np.ndarray, np.ndarray, list[dict[str, Any]]]:
+        """:meth:`step_list` over the shards: the workers get their rows first, shard 0 steps
+        meanwhile, then every answer is gathered (all of them, before an error is raised)."""
+        n = self.num_envs
+        for k, (lo, hi) in enumerate(self._bounds[1:], start=1):
+            self._remote(k).send("step", actions[lo:hi])
+        rewards = np.zeros(n)
+        terms = np.zeros(n, dtype=bool)
+        truncs = np.zeros(n, dtype=bool)
+        infos: list[dict[str, Any]] = [{} for _ in range(n)]
+        errors: list[BaseException] = []
+        for k, (lo, hi) in enumerate(self._bounds):
+            try:
+                if k == 0:
+                    result = self._local.step_list(actions[lo:hi])
+                else:
+                    result = self._remote(k).receive()
+            except BaseException as exc:
+                errors.append(exc)
+                continue
+            obs, rewards[lo:hi], terms[lo:hi], truncs[lo:hi], infos[lo:hi] = result
+            self._put_observations(lo, hi, obs)
+        if errors:
+            raise errors[0]
+        self._autoreset = terms | truncs
+        if self.autoreset_mode == AutoresetMode.SAME_STEP:
+            self._autoreset[:] = False
+        return self._copy_observations(), rewards, terms, truncs, infos
+
+    @property
+    def _local(self) -> HRCVectorEnv:
+        shard = self._shards[0]
+        assert isinstance(shard, HRCVectorEnv)
+        return shard
+
+    def _remote(self, k: int) -> ShardProcess:
+        shard = self._shards[k]
+        assert isinstance(shard, ShardProcess)
+        return shard
+
+    def _each_shard(self, command: str, *args: Any) -> tuple[Any, ...]:
+        """``command`` on every shard (the workers' in parallel), results in sub-env order."""
+        for k in range(1, len(self._shards)):
+            self._remote(k).send(command, *args)
+        out: list[Any] = []
+        errors: list[BaseException] = []
+        for k in range(len(self._shards)):
+            try:
+                if k == 0:
+                    out.extend(getattr(self._local, command)(*args))
+                else:
+                    out.extend(self._remote(k).receive())
+            except BaseException as exc:  # gather every answer before raising
+                errors.append(exc)
+        if errors:
+            raise errors[0]
+        return tuple(out)
+
+    def _put_observations(self, lo: int, hi: int, obs: Any) -> None:
+        if isinstance(self._observations, np.ndarray):
+            self._observations[lo:hi] = obs
+        else:
+            for key, value in obs.items():
+                self._observations[key][lo:hi] = value
+
+    def _copy_observations(self) -> Any:
+        if isinstance(self._observations, np.ndarray):
+            return self._observations.copy()
+        return {k: v.copy() for k, v in self._observations.items()}
+
     def render(self) -> tuple[Any, ...]:
         """Each sub-env's :meth:`~hrc_envs.envs.base.HRCEnv.render`."""
+        if self._shards:
+            return self._each_shard("render")
         return tuple(env.render() for env in self.envs)
 
     def close_extras(self, **kwargs: Any) -> None:
+        if self._shards:
+            shards, self._shards = self._shards, []
+            self._envs = []
+            for shard in shards:
+                shard.close()
+            return
         for env in self.envs:
             env.close()
 
     def call(self, name: str, *args: Any, **kwargs: Any) -> tuple[Any, ...]:
         """Each sub-env's attribute ``name`` (called with the arguments if callable)."""
+        if self._shards:
+            return self._each_shard("call_with", name, args, kwargs)
         out = []
         for env in self.envs:
             attr = getattr(env, name)
             out.append(attr(*args, **kwargs) if callable(attr) else attr)
         return tuple(out)
 
+    def call_with(self, name: str, args: Sequence[Any], kwargs: dict[str, Any]) -> tuple[Any, ...]:
+        """:meth:`call` with the arguments as one sequence and one dict (what the workers run)."""
+        return self.call(name, *args, **kwargs)
+
     def get_attr(self, name: str) -> tuple[Any, ...]:
         """Each sub-env's attribute ``name``."""
+        if self._shards:
+            return self._each_shard("get_attr", name)
         return tuple(getattr(env, name) for env in self.envs)
 
     def set_attr(self, name: str, values: Any) -> None:
@@ -285,6 +504,24 @@ class HRCVectorEnv(VectorEnv):
             raise InvalidInputError(
                 f"set_attr needs one value per sub-env ({self.num_envs}), got {len(values)}"
             )
+        if self._shards:
+            for k in range(1, len(self._shards)):
+                lo, hi = self._bounds[k]
+                self._remote(k).send("set_attr", name, list(values[lo:hi]))
+            lo, hi = self._bounds[0]
+            errors: list[BaseException] = []
+            try:
+                self._local.set_attr(name, list(values[lo:hi]))
+            except BaseException as exc:
+                errors.append(exc)
+            for k in range(1, len(self._shards)):
+                try:
+                    self._remote(k).receive()
+                except BaseException as exc:
+                    errors.append(exc)
+            if errors:
+                raise errors[0]
+            return
         for env, value in zip(self.envs, values, strict=True):
             setattr(env, name, value)
 
@@ -333,12 +570,75 @@ class HRCVectorEnv(VectorEnv):
         assert self.humans is not None
         self.humans.step(self._goals, stepping)
 
+    def _batch_infos(self, infos: Sequence[dict[str, Any] | None]) -> dict[str, Any]:
+        """Gymnasium's batched info of the per-sub-env ``infos`` (None: no info from that
+        sub-env), built key by key over all sub-envs at once; the same dict as inserting each
+        sub-env's info in turn with :meth:`_add_info` (gymnasium's way), at a fraction of the
+        cost (it was an eighth of a 16-env vector step)."""
+        n = self.num_envs
+        present = [i for i, info in enumerate(infos) if info is not None]
+        keys: dict[str, None] = {}
+        for i in present:
+            keys.update(dict.fromkeys(infos[i]))  # type: ignore[arg-type]
+        out: dict[str, Any] = {}
+        for key in keys:
+            rows = [i for i in present if key in infos[i]]  # type: ignore[operator]
+            values = [infos[i][key] for i in rows]  # type: ignore[index]
+            mask = np.zeros(n, dtype=np.bool_)
+            mask[rows] = True
+            first = values[0]
+            if isinstance(first, dict) and key != "final_obs":
+                sub: list[dict[str, Any] | None] = [None] * n
+                for i, value in zip(rows, values, strict=True):
+                    sub[i] = value
+                out[key], out[f"_{key}"] = self._batch_infos(sub), mask
+                continue
+            shape: tuple[int, ...] = ()
+            dtype: Any = object
+            if key != "final_obs":
+                if type(first) in _SCALARS or isinstance(first, np.number):
+                    dtype = type(first)
+                elif isinstance(first, np.ndarray):
+                    shape, dtype = first.shape, first.dtype
+            boxed_at = None  # the first value that does not fit a typed array
+            if dtype is not object:
+                for j, value in enumerate(values):
+                    if isinstance(value, (*_SCALARS, np.number)):
+                        fits = not shape
+                    else:
+                        fits = isinstance(value, np.ndarray) and value.shape == shape
+                    if not fits:
+                        boxed_at = j
+                        break
+            array: Any
+            if dtype is object or boxed_at is not None:
+                array = np.full(n, None, dtype=object)
+                start = boxed_at or 0
+                if start:  # what _add_info stored before boxing: elements of a typed array
+                    typed = np.zeros((start, *shape), dtype=dtype)
+                    for j in range(start):
+                        typed[j] = values[j]
+                        array[rows[j]] = typed[j]
+                for j in range(start, len(values)):
+                    array[rows[j]] = values[j]
+            elif shape and len(rows) == n:
+                array = np.stack(values).astype(dtype, copy=False)
+            else:
+                array = np.zeros((n, *shape), dtype=dtype)
+                if shape:
+                    for i, value in zip(rows, values, strict=True):
+                        array[i] = value
+                else:
+                    array[rows] = values
+            out[key], out[f"_{key}"] = array, mask
+        return out
+
     def _add_info(
         self, vector_infos: dict[str, Any], env_info: dict[str, Any], env_num: int
     ) -> dict[str, Any]:
         """Gymnasium's batched info (``key`` arrays with ``_key`` masks), but arrays whose shape
-        differs between sub-envs (``human_future_true`` near an episode's end) and unknown
-        objects go into object arrays."""
+        differs between sub-envs (no env info does; a user wrapper's might) and unknown objects
+        go into object arrays."""
         n = self.num_envs
         for key, value in env_info.items():
             if isinstance(value, dict) and key != "final_obs":
@@ -374,9 +674,7 @@ class HRCVectorEnv(VectorEnv):
         self._observations = concatenate(
             self.single_observation_space, self._obs_list, self._observations
         )
-        if isinstance(self._observations, np.ndarray):
-            return self._observations.copy()
-        return {k: v.copy() for k, v in self._observations.items()}
+        return self._copy_observations()
 
 
 def make_vector_env(env_id: str, num_envs: int = 1, **kwargs: Any) -> HRCVectorEnv:
