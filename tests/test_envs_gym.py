@@ -405,7 +405,9 @@ def test_info_carries_the_planners_structured_state():
     assert np.array_equal(info["task"]["human_history"][:-1], env.episode.history[1:])
     info["task"]["robot_state"][:] = 99  # copies: the env is not affected
     assert env.world.robot_state()[0] != 99
-    assert np.array_equal(info["human_future_true"], env.episode.future[1:41])
+    recorded, n = env.episode.future[1:41], info["human_future_true_length"]
+    assert info["human_future_true"].shape == (40, 66) and n == len(recorded)
+    assert np.array_equal(info["human_future_true"][:n], recorded)
 
 
 def test_forecasts_in_info_every_n_steps():

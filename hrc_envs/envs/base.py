@@ -730,7 +730,14 @@ class HRCEnv(gym.Env[np.ndarray | dict[str, np.ndarray], np.ndarray]):
         info.update(self.task.metrics())
         info["task"] = self._task_state()
         t = self._t
-        info["human_future_true"] = self.episode.future[t : t + self.forecast_horizon].copy()
+        # fixed shape [forecast_horizon, 66] (vector envs stack infos): past the recording's
+        # end the last recorded frame repeats; the recorded rows are the first ``_length``
+        future = self.episode.future[t : t + self.forecast_horizon]
+        info["human_future_true_length"] = int(future.shape[0])
+        padded = np.empty((self.forecast_horizon, future.shape[1]), dtype=future.dtype)
+        padded[: len(future)] = future
+        padded[len(future) :] = self.episode.future[-1]
+        info["human_future_true"] = padded
         if self.forecast_every and (
             self._forecast is None or t - self._forecast_step >= self.forecast_every
         ):

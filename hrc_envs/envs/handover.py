@@ -130,7 +130,8 @@ class HandoverEnv(HRCEnv):
     episode index, ``dt``, ``human_controls_dim`` C: with ``human="optimized"`` the planner gives
     the human its controls through ``env.unwrapped.set_human_controls(u [k, C])``, one row per
     step, zeros when they run out), ``human_future_true`` (the recorded human frames from now on,
-    ``[n <= forecast_horizon, 66]``), and with ``forecast_every > 0`` ``human_forecast``
+    ``[forecast_horizon, 66]``: the first ``human_future_true_length`` rows are recorded, the
+    rest repeat the recording's last frame, so every info entry keeps its shape), and with ``forecast_every > 0`` ``human_forecast``
     ``[forecast_horizon, 66]`` (recomputed every ``forecast_every`` steps; the step it was made
     in ``human_forecast_step``).
 
