@@ -12,7 +12,10 @@ processes hits all of them alike; each env's rate is its fastest block (the leas
 ``timeit`` advises) and the median is reported next to it. The clock is the thread's CPU time by
 default (``time.thread_time``: other processes on a shared machine do not inflate it; MuJoCo and the
 predictor run on this thread), ``--clock wall`` for elapsed time. ``--profile`` prints the top
-cProfile entries of ``env.step`` for each HRC env.
+cProfile entries of ``env.step`` for each HRC env. ``--breakdown`` prints where a step's time goes
+(this thread's CPU time in the participant's layers, the predictor, MuJoCo's ``mj_step``, the
+safety report, observations and infos, measured by timing those calls, not by cProfile, whose
+overhead distorts small calls) and what the ratio to the reference would be with each part free.
 
 Run: ``python benchmarks/envs.py [--steps 200] [--repeats 7] [--out FILE] [--profile]``, or import
 and call :func:`run`.
@@ -28,7 +31,10 @@ JSON written by ``--out`` (and returned by :func:`run`):
   ``ratio_median`` (the medians' ratio), ``resets`` (episode ends met while timing),
   ``first_reset_ms`` (mean wall ms of the warm-up's first reset to each episode of the list,
   world compiles included; NaN for the reference);
-- ``profile`` (only with ``--profile``): per HRC env id, the cProfile table as text.
+- ``profile`` (only with ``--profile``): per HRC env id, the cProfile table as text;
+- ``breakdown`` (only with ``--breakdown``): per HRC env id, ``ms_per_step`` and per part
+  ``ms_per_step``, ``share`` and ``ratio_if_free`` (the ratio to the reference's fastest block if
+  that part cost nothing; parts nest: the participant's ``predictor_goal`` runs inside the info).
 """
 
 from __future__ import annotations
@@ -123,6 +129,99 @@ def profile_env(env_id: str, steps: int, seed: int = 0, rows: int = 25) -> str:
     return f"{env_id}, {steps} steps:\n" + (text[start:] if start >= 0 else text)
 
 
+def breakdown_env(
+    env_id: str, steps: int, reference_ms: float, seed: int = 0, clock: str = "cpu"
+) -> dict[str, Any]:
+    """Where ``steps`` random-action steps of ``env_id`` spend their time: each part's calls timed
+    with ``clock`` (wrappers around them, removed afterwards); ``reference_ms`` is the
+    reference's ms per step (for ``ratio_if_free``)."""
+    import mujoco
+
+    from hrc_envs.envs import base, safety
+    from hrc_envs.envs.humans import GoalHuman
+    from hrc_envs.envs.participant import Participant
+    from hrc_envs.envs.world import World
+
+    timer = CLOCKS[clock]
+    runner = _Runner(env_id, seed)
+    runner.visit_every_episode()
+    runner.block(runner.actions(50), timer)
+    parts = {
+        "participant.shape (Python)": (Participant, "shape"),
+        "participant.predictor_goal (Python; inside info)": (Participant, "predictor_goal"),
+        "predictor step (torch)": (GoalHuman, "step"),
+        "mj_step x SUBSTEPS (MuJoCo)": (mujoco, "mj_step"),
+        "safety report": (safety.SafetyMonitor, "measure"),
+        "world step other (sync, kinematics, object)": (World, "step"),
+        "observation": (base.HRCEnv, "_observation"),
+        "info (incl. predictor_goal)": (base.HRCEnv, "_info"),
+    }
+    spent = dict.fromkeys(parts, 0.0)
+    originals = []
+
+    def timed(label: str, fn: Callable[..., Any]) -> Callable[..., Any]:
+        def call(*args: Any, **kwargs: Any) -> Any:
+            t0 = timer()
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                spent[label] += timer() - t0
+
+        return call
+
+    for label, (owner, name) in parts.items():
+        original = getattr(owner, name)
+        originals.append((owner, name, original))
+        setattr(owner, name, timed(label, original))
+    try:
+        elapsed = runner.block(runner.actions(steps), timer)
+    finally:
+        for owner, name, original in reversed(originals):
+            setattr(owner, name, original)
+        runner.env.close()
+    world_total = spent["world step other (sync, kinematics, object)"]
+    spent["world step other (sync, kinematics, object)"] = (
+        world_total - spent["mj_step x SUBSTEPS (MuJoCo)"] - spent["safety report"]
+    )
+    ms = 1e3 * elapsed / steps
+    rows = {}
+    for label, seconds in spent.items():
+        part_ms = 1e3 * seconds / steps
+        rows[label] = {
+            "ms_per_step": part_ms,
+            "share": part_ms / ms,
+            "ratio_if_free": reference_ms / max(ms - part_ms, 1e-9),
+        }
+    both = (
+        spent["participant.shape (Python)"]
+        + spent["participant.predictor_goal (Python; inside info)"]
+    )
+    return {
+        "ms_per_step": ms,
+        "reference_ms_per_step": reference_ms,
+        "ratio": reference_ms / ms,
+        "parts": rows,
+        "ratio_if_participant_free": reference_ms / max(ms - 1e3 * both / steps, 1e-9),
+    }
+
+
+def breakdown_table(env_id: str, b: dict[str, Any]) -> str:
+    lines = [
+        f"{env_id}: {b['ms_per_step']:.3f} ms/step ({b['ratio']:.2f}x the reference's "
+        f"{b['reference_ms_per_step']:.3f} ms); where it goes:",
+        f"  {'part':<50} {'ms/step':>8} {'share':>6} {'ratio if free':>13}",
+    ]
+    for label, r in b["parts"].items():
+        lines.append(
+            f"  {label:<50} {r['ms_per_step']:>8.3f} {100 * r['share']:>5.1f}% "
+            f"{r['ratio_if_free']:>12.2f}x"
+        )
+    lines.append(
+        f"  with both participant layers free: {b['ratio_if_participant_free']:.2f}x the reference"
+    )
+    return "\n".join(lines)
+
+
 def run(
     env_ids: Sequence[str] = ENV_IDS,
     *,
@@ -132,6 +231,7 @@ def run(
     clock: str = "cpu",
     profile: bool = False,
     profile_steps: int = 400,
+    breakdown: bool = False,
     command: str | None = None,
 ) -> dict[str, Any]:
     """Measure every env against the reference; returns the JSON payload (see module doc)."""
@@ -191,6 +291,12 @@ def run(
         payload["profile"] = {
             env_id: profile_env(env_id, profile_steps, seed) for env_id in env_ids
         }
+    if breakdown:
+        reference_ms = 1e3 / ref_best
+        payload["breakdown"] = {
+            env_id: breakdown_env(env_id, profile_steps, reference_ms, seed, clock)
+            for env_id in env_ids
+        }
     return payload
 
 
@@ -215,6 +321,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--clock", choices=tuple(CLOCKS), default="cpu")
     parser.add_argument("--profile", action="store_true", help="print cProfile of env.step")
     parser.add_argument("--profile-steps", type=int, default=400)
+    parser.add_argument(
+        "--breakdown", action="store_true", help="print where a step's time goes, part by part"
+    )
     parser.add_argument("--out", type=Path, default=None, help="write the JSON here")
     args = parser.parse_args(argv)
     command = "python benchmarks/envs.py " + " ".join(sys.argv[1:] if argv is None else argv)
@@ -226,6 +335,7 @@ def main(argv: list[str] | None = None) -> int:
         clock=args.clock,
         profile=args.profile,
         profile_steps=args.profile_steps,
+        breakdown=args.breakdown,
         command=command.strip(),
     )
     m = payload["machine"]
@@ -239,6 +349,8 @@ def main(argv: list[str] | None = None) -> int:
         f"{args.steps} steps (median: the medians' ratio); target for HRC-Handover-v0: >= "
         f"{TARGET}x"
     )
+    for env_id, b in payload.get("breakdown", {}).items():
+        print("\n" + breakdown_table(env_id, b))
     for text in payload.get("profile", {}).values():
         print("\n" + text)
     if args.out is not None:

@@ -295,7 +295,7 @@ def test_batched_infos_are_what_inserting_each_sub_env_info_in_turn_gives():
 
 
 def test_sharded_vector_env_steps_as_single_envs_with_the_same_seeds():
-    """workers=2: sub-env 2 runs in a worker process; the transitions are still those of single
+    """workers=2: sub-envs 1 and 2 run in a worker process; the transitions are still those of single
     envs seeded seed + i, through episode ends (NEXT_STEP autoreset)."""
     n = 3
     vec = HRCVectorEnv("HRC-Handover-v0", n, workers=2, episode_count=EPISODES, horizon=20)

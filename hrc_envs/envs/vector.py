@@ -189,7 +189,11 @@ class HRCVectorEnv(VectorEnv):
     ) -> None:
         """Shard 0 here, the others in worker processes (started first, so they build their
         sub-envs while this process builds its own)."""
-        edges = np.linspace(0, n, self.workers + 1).round().astype(int)
+        # equal shards; a remainder goes to the workers (this process also gathers the answers
+        # and batches the infos, so shard 0 is never the larger one)
+        k = self.workers
+        sizes = [n // k + (1 if i >= k - n % k else 0) for i in range(k)]
+        edges = np.concatenate([[0], np.cumsum(sizes)])
         self._bounds = [(int(a), int(b)) for a, b in itertools.pairwise(edges)]
         kwargs = {
             **env_kwargs,
