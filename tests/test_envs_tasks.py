@@ -107,3 +107,84 @@ def test_a_damaged_list_cache_is_reported_and_made_again(tmp_path, monkeypatch):
             certified_episodes("handover", 1, 0, None, "test", DEFAULT_HORIZON)
     finally:
         certified_episodes.cache_clear()
+
+
+def test_every_shipped_list_is_of_the_current_version_and_placement():
+    """A LIST_VERSION bump or a placement change needs the shipped lists re-made
+    (``python -m hrc_envs.envs.episode_lists``)."""
+    import json
+
+    from hrc_envs.envs import episode_lists
+    from hrc_envs.episodes import PARTICIPANT_PLACEMENT
+
+    for task in ("handover", "avoidance", "pick_handover"):
+        for split, seed, count in episode_lists.SHIPPED_LISTS:
+            path = episode_lists._shipped_file(task, split, seed, DEFAULT_HORIZON)
+            shipped = json.loads(path.read_text())
+            assert shipped["list_version"] == episode_lists.LIST_VERSION, path
+            assert shipped["placement"] == repr(PARTICIPANT_PLACEMENT), path
+            assert len(shipped["episodes"]) == count, path
+            assert shipped["played"] == count + len(shipped["rejected"]), path
+
+
+@pytest.mark.parametrize("task", ["handover", "avoidance"])
+def test_a_shipped_list_is_what_placement_and_the_oracle_make(task, tmp_path, monkeypatch):
+    """With an empty cache a shipped list is read without certifying anything; its first
+    episodes are the placement's own (same candidates, same Pepper), and a candidate it
+    rejected is one the oracle loses."""
+    from hrc_envs.data.synthetic import default_dataset
+    from hrc_envs.envs import episode_lists
+    from hrc_envs.episodes import PARTICIPANT_PLACEMENT, _split_recordings, iter_episodes
+
+    monkeypatch.setattr(episode_lists, "_cache_file", lambda *args: tmp_path / "list.pkl")
+
+    def no_certifying(*args):
+        raise AssertionError("certified although a shipped list was at hand")
+
+    monkeypatch.setattr(episode_lists, "_certify", no_certifying)
+    certified_episodes.cache_clear()
+    try:
+        shipped, certificate = certified_episodes(task, 100, 0, None, "test", DEFAULT_HORIZON)
+    finally:
+        certified_episodes.cache_clear()
+    assert len(shipped) == 100 and certificate.played == 100 + len(certificate.rejected)
+    directory = str(default_dataset().resolve())
+    stream = iter_episodes(
+        task,
+        _split_recordings(directory, "test"),
+        0,
+        horizon=DEFAULT_HORIZON,
+        placement=PARTICIPANT_PLACEMENT,
+    )
+    first_lost = certificate.rejected[0]
+    placed = [next(stream) for _ in range(max(first_lost + 1, 4))]
+    won = [ep for ep in placed if ep.index not in certificate.rejected][:3]
+    for fresh, listed in zip(won, shipped[:3], strict=True):
+        assert (fresh.recording, fresh.start) == (listed.recording, listed.start)
+        assert np.array_equal(fresh.robot_start, listed.robot_start)
+        assert np.array_equal(fresh.future, listed.future)
+    env = CLASSES[task](episode_list=[placed[first_lost]])  # the oracle loses it again
+    info, _ = _play(env, 0, OracleController())
+    assert not info["is_success"]
+
+
+def test_a_shipped_list_for_other_data_is_not_used(tmp_path, monkeypatch):
+    import json
+
+    from hrc_envs.data.synthetic import default_dataset
+    from hrc_envs.envs import episode_lists
+
+    source = episode_lists._shipped_file("handover", "test", 0, DEFAULT_HORIZON)
+    shipped = json.loads(source.read_text())
+    directory = str(default_dataset().resolve())
+    monkeypatch.setattr(episode_lists, "SHIPPED_DIR", tmp_path)
+    target = episode_lists._shipped_file("handover", "test", 0, DEFAULT_HORIZON)
+    target.write_text(json.dumps(shipped))
+    state = episode_lists._shipped_state("handover", "test", 0, DEFAULT_HORIZON, directory)
+    assert state is not None and len(state["accepted"]) == 100
+    shipped["episodes"][5]["frames"] = "0" * 16  # as if the recordings were different
+    target.write_text(json.dumps(shipped))
+    assert episode_lists._shipped_state("handover", "test", 0, DEFAULT_HORIZON, directory) is None
+    shipped["list_version"] = -1
+    target.write_text(json.dumps(shipped))
+    assert episode_lists._shipped_state("handover", "test", 0, DEFAULT_HORIZON, directory) is None

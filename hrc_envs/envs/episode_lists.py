@@ -14,13 +14,20 @@ Lists are cached on disk, because a list of 100 costs about a minute to certify:
 (folder, recordings' names, sizes and modification times), the placement's settings and
 :data:`LIST_VERSION`. Files are written atomically; a damaged one is reported (a
 ``RuntimeWarning``) and made again. Bump :data:`LIST_VERSION` whenever the human, the oracle, the
-placement or the task rules change.
+placement or the task rules change, and re-make the shipped lists.
+
+The package ships the lists of :data:`SHIPPED_LISTS` for the default synthetic data set
+(:data:`SHIPPED_DIR`, made by ``python -m hrc_envs.envs.episode_lists``): each episode's
+candidate index, Pepper's placement and a digest of its recorded frames. With an empty cache a
+list is rebuilt from them in about a second when the version, the placement settings and every
+digest match (other data: certified as above).
 """
 
 from __future__ import annotations
 
 import functools
 import hashlib
+import json
 import math
 import os
 import pickle
@@ -28,6 +35,8 @@ import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from hrc_envs.episodes import (
     PARTICIPANT_PLACEMENT,
@@ -117,6 +126,136 @@ def _load(path: Path) -> dict[str, Any] | None:
         return None
 
 
+SHIPPED_DIR = Path(__file__).resolve().parent / "shipped_lists"
+"""Certified lists shipped with the package for the default synthetic data set (JSON, one per
+task, split, seed and horizon): a fresh machine builds them from the recordings in a second
+instead of certifying them for minutes."""
+
+
+def _frames_digest(episode: Episode) -> str:
+    """A digest of the recorded frames an episode plays (history and future)."""
+    frames = np.ascontiguousarray(np.concatenate([episode.history, episode.future]))
+    return hashlib.sha1(frames.astype(np.float64).tobytes()).hexdigest()[:16]
+
+
+def _shipped_file(task: str, split: str, seed: int, horizon: int) -> Path:
+    return SHIPPED_DIR / f"{task}-{split}-seed{seed}-h{horizon}.json"
+
+
+def _array(value: Any) -> np.ndarray | None:
+    return None if value is None else np.array(value, dtype=float)
+
+
+def _shipped_state(
+    task: str, split: str, seed: int, horizon: int, directory: str
+) -> dict[str, Any] | None:
+    """The state of a shipped list when it was made on exactly this data, else None: the list
+    version and placement settings must match and every episode's recorded frames must have
+    the digest they had when the list was certified."""
+    path = _shipped_file(task, split, seed, horizon)
+    if not path.is_file():
+        return None
+    shipped = json.loads(path.read_text())
+    if shipped["list_version"] != LIST_VERSION or shipped["placement"] != repr(
+        PARTICIPANT_PLACEMENT
+    ):
+        return None
+    from hrc_envs.data.layout import layout_at
+
+    recordings = {r.name: r for r in _split_recordings(directory, split)}
+    history = 20  # iter_episodes' history_frames
+    accepted = []
+    for entry in shipped["episodes"]:
+        rec = recordings.get(entry["recording"])
+        start = entry["start"]
+        if rec is None or not history <= start <= rec.num_frames - horizon:
+            return None
+        episode = Episode(
+            task=task,
+            index=entry["index"],
+            recording=rec.name,
+            start=start,
+            layout=layout_at(rec, start),
+            offsets=rec.offsets(fill_missing=True),
+            history=np.array(rec.human[start - history : start]),
+            future=np.array(rec.human[start : start + horizon]),
+            robot_start=_array(entry["robot_start"]),
+            robot_goal=_array(entry["robot_goal"]),
+            human_goal=_array(entry["human_goal"]),
+            human_goal_frame=entry["human_goal_frame"],
+            object=entry["object"],
+        )
+        if _frames_digest(episode) != entry["frames"] or episode.layout != entry["layout"]:
+            return None
+        accepted.append(episode)
+    return {
+        "accepted": accepted,
+        "played": shipped["played"],
+        "rejected": list(shipped["rejected"]),
+        "exhausted": shipped["exhausted"],
+    }
+
+
+def ship_list(task: str, split: str, seed: int, count: int, horizon: int = 160) -> Path:
+    """Certify a list on the default synthetic data set (or take it from the cache) and write
+    it to :data:`SHIPPED_DIR` (maintainers: after a :data:`LIST_VERSION` bump,
+    ``python -m hrc_envs.envs.episode_lists``)."""
+    certified_episodes(task, count, seed, None, split, horizon)  # certify (or read the cache)
+    from hrc_envs.data.synthetic import default_dataset
+
+    directory = str(Path(default_dataset()).resolve())
+    state = _load(_cache_file(task, split, seed, horizon, directory))
+    assert state is not None
+
+    def listed(value: Any) -> Any:
+        return None if value is None else [float(x) for x in value]
+
+    last = state["accepted"][count - 1].index
+    episodes = [
+        {
+            "index": ep.index,
+            "recording": ep.recording,
+            "start": ep.start,
+            "layout": ep.layout,
+            "robot_start": listed(ep.robot_start),
+            "robot_goal": listed(ep.robot_goal),
+            "human_goal": listed(ep.human_goal),
+            "human_goal_frame": ep.human_goal_frame,
+            "object": ep.object,
+            "frames": _frames_digest(ep),
+        }
+        for ep in state["accepted"][:count]
+    ]
+    shipped = {
+        "task": task,
+        "split": split,
+        "seed": seed,
+        "horizon": horizon,
+        "list_version": LIST_VERSION,
+        "placement": repr(PARTICIPANT_PLACEMENT),
+        "data": Path(directory).name,
+        "played": last + 1,
+        "rejected": [r for r in state["rejected"] if r <= last],
+        "exhausted": False,
+        "episodes": episodes,
+    }
+    path = _shipped_file(task, split, seed, horizon)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(f".tmp{os.getpid()}")
+    tmp.write_text(json.dumps(shipped, indent=0) + "\n")
+    os.replace(tmp, path)
+    return path
+
+
+SHIPPED_LISTS: tuple[tuple[str, int, int], ...] = (
+    ("train", 0, 100),  # gymnasium.make's default list
+    ("val", 0, 40),  # training's validation curve, settings
+    ("test", 0, 100),  # the comparisons
+    ("test", 1, 100),  # the second list seed of the comparisons
+)
+"""(split, seed, count) of the lists shipped for every task."""
+
+
 def _play(env: Any, index: int) -> bool:
     from hrc_envs.controllers.oracle import OracleController
 
@@ -171,7 +310,13 @@ def certified_episodes(
         data_dir = str(default_dataset())
     directory = str(Path(data_dir).resolve())
     path = _cache_file(task, split, seed, horizon, directory)
-    state = _load(path) or {"accepted": [], "played": 0, "rejected": [], "exhausted": False}
+    state = _load(path)
+    if state is None:
+        state = _shipped_state(task, split, seed, horizon, directory)
+        if state is not None:
+            _save(path, state)
+    if state is None:
+        state = {"accepted": [], "played": 0, "rejected": [], "exhausted": False}
     want = math.inf if count is None else count
     if len(state["accepted"]) < want and not state["exhausted"]:
         recordings = _split_recordings(directory, split)
@@ -213,3 +358,9 @@ def certified_episodes(
     rejected = tuple(r for r in state["rejected"] if r <= last)
     certificate = Certificate(task, split, seed, horizon, count, last + 1, rejected)
     return episodes, certificate
+
+
+if __name__ == "__main__":  # python -m hrc_envs.envs.episode_lists: re-make the shipped lists
+    for _task in ("handover", "avoidance", "pick_handover"):
+        for _split, _seed, _count in SHIPPED_LISTS:
+            print(ship_list(_task, _split, _seed, _count), flush=True)
