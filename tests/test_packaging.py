@@ -44,3 +44,4 @@ def test_built_wheel_contains_the_mjcf_models(tmp_path):
     assert "hrc_envs/py.typed" in names
     assert "hrc_envs/controllers/policies/ppo_handover.zip" in names  # the shipped RL policy
     assert "hrc_envs/controllers/policies/ppo_handover_obsnorm.npz" in names
+    assert "hrc_envs/envs/shipped_lists/avoidance-train-seed0-h160.json" in names  # lists
