@@ -162,15 +162,23 @@ def test_async_workers_forked_after_torch_started_its_threads_do_not_hang():
     Run in a fresh process with two torch threads, so that the test fails (times out) instead
     of hanging the suite."""
     import os
+    import signal
     import subprocess
     import sys
 
     env = {k: v for k, v in os.environ.items() if k not in ("OMP_NUM_THREADS", "MKL_NUM_THREADS")}
-    done = subprocess.run(
+    child = subprocess.Popen(
         [sys.executable, "-c", _ASYNC_AFTER_TORCH_THREADS],
         env=env,
-        capture_output=True,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
         text=True,
-        timeout=120,
+        start_new_session=True,  # its workers too are stopped if it hangs
     )
-    assert done.returncode == 0 and done.stdout.strip().endswith("ok"), done.stderr[-2000:]
+    try:
+        stdout, stderr = child.communicate(timeout=120)
+    except subprocess.TimeoutExpired:
+        os.killpg(child.pid, signal.SIGKILL)
+        child.communicate()
+        raise AssertionError("make_vec(async) hung: the forked workers deadlocked") from None
+    assert child.returncode == 0 and stdout.strip().endswith("ok"), stderr[-2000:]
