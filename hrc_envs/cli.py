@@ -1,4 +1,4 @@
-"""The ``hrc-envs`` command: ``hrc-envs <verb> --help`` describes each verb."""
+"""The hrc-envs command: 'hrc-envs VERB --help' describes each verb."""
 
 from __future__ import annotations
 
@@ -7,6 +7,7 @@ import shlex
 import sys
 from pathlib import Path
 
+from hrc_envs.conventions import FPS
 from hrc_envs.errors import HrcEnvsError
 
 
@@ -52,13 +53,8 @@ def _controller_options(controller: str, pairs: list[str]) -> dict[str, object]:
 def _rollout(args: argparse.Namespace) -> int:
     import json
 
-    from hrc_envs.eval.rollout import (
-        evaluate,
-        format_table,
-        results_to_json,
-        run_episode,
-        summarize,
-    )
+    from hrc_envs.errors import InvalidInputError
+    from hrc_envs.eval.rollout import evaluate, format_table, results_to_json, summarize
 
     env_kwargs = {
         "episodes": "test",
@@ -68,6 +64,23 @@ def _rollout(args: argparse.Namespace) -> int:
         "forecast_every": args.forecast_every,
     }
     options = _controller_options(args.controller, args.controller_option)
+    if args.policy is not None:
+        if args.controller not in ("ppo", "sac"):
+            raise InvalidInputError(
+                f"--policy is a stable-baselines3 policy file: use it with --controller ppo or "
+                f"sac, not {args.controller!r}"
+            )
+        if not Path(args.policy).is_file():
+            raise InvalidInputError(f"--policy: no file {args.policy}")
+        options["policy"] = args.policy
+    record = 0
+    if args.video:
+        if not 1 <= args.video_episodes <= args.episodes:
+            raise InvalidInputError(
+                f"--video-episodes must be in 1..--episodes ({args.episodes}), got "
+                f"{args.video_episodes}"
+            )
+        record = args.video_episodes
     results = evaluate(
         args.env,
         args.controller,
@@ -76,6 +89,8 @@ def _rollout(args: argparse.Namespace) -> int:
         ray_address=args.ray_address,
         env_kwargs=env_kwargs,
         controller_kwargs=options,
+        record=record,
+        camera=args.camera,
     )
     summary = summarize(results)
     print(format_table([summary]))
@@ -98,35 +113,28 @@ def _rollout(args: argparse.Namespace) -> int:
         out.write_text(json.dumps(payload, indent=2) + "\n")
         print(f"wrote {out}")
     if args.video:
-        import gymnasium
         import imageio.v3 as iio
 
-        from hrc_envs.eval.rollout import make_controller
-
-        env = gymnasium.make(args.env, render_mode="rgb_array", camera=args.camera, **env_kwargs)
-        frames = []
-        controller = make_controller(args.controller, **options)
-        try:
-            for episode in range(min(args.video_episodes, args.episodes)):
-                # a planning controller's plan is drawn as translucent ghosts (plan_preview)
-                frames += run_episode(env, controller, episode, record=True).frames
-        finally:
-            env.close()
+        # the evaluated episodes' own frames (a planner's plan drawn as translucent ghosts)
+        frames = [frame for result in results[:record] for frame in result.frames]
         video = Path(args.video)
         video.parent.mkdir(parents=True, exist_ok=True)
-        iio.imwrite(video, frames, fps=20, codec="libx264", macro_block_size=1)
-        print(
-            f"wrote {video} ({len(frames)} frames, episodes 0..{min(args.video_episodes, args.episodes) - 1})"
-        )
+        iio.imwrite(video, frames, fps=FPS, codec="libx264", macro_block_size=1)
+        print(f"wrote {video} ({len(frames)} frames, episodes 0..{record - 1})")
     return 0
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from hrc_envs import __version__
+
     parser = argparse.ArgumentParser(prog="hrc-envs", description=__doc__)
+    parser.add_argument("--version", action="version", version=f"hrc-envs {__version__}")
     verbs = parser.add_subparsers(dest="command", required=True, metavar="VERB")
 
     render = verbs.add_parser(
-        "render", help="render the kitchen with Pepper and the human to a PNG (headless)"
+        "render",
+        help="render the kitchen with Pepper and the human to a PNG (headless)",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
     render.add_argument("--layout", default="apart", help="chair layout: apart, together or side")
     render.add_argument(
@@ -149,11 +157,20 @@ def build_parser() -> argparse.ArgumentParser:
     add_synth_command(data_verbs)
 
     rollout = verbs.add_parser(
-        "rollout", help="run a robot controller on an environment's held-out episodes and tabulate"
+        "rollout",
+        help="run a robot controller on an environment's held-out episodes and tabulate",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
     rollout.add_argument("--env", default="HRC-Handover-v0", help="environment id")
     rollout.add_argument(
         "--controller", default="scripted", help="zero, scripted, oracle, trajopt, ppo, sac"
+    )
+    rollout.add_argument(
+        "--policy",
+        default=None,
+        metavar="PATH",
+        help="with --controller ppo or sac: your own policy zip (baselines/rl/train.py writes "
+        "OUT/<algo>_<task>.zip and its _obsnorm.npz) instead of the shipped one",
     )
     rollout.add_argument("--episode-seed", type=int, default=0, help="seed of the test list")
     rollout.add_argument(
@@ -179,7 +196,11 @@ def build_parser() -> argparse.ArgumentParser:
     rollout.add_argument("--workers", type=int, default=1, help="worker processes")
     rollout.add_argument("--ray-address", default=None, help="run on this Ray cluster")
     rollout.add_argument("--out", default=None, help="write the summary and per-episode JSON here")
-    rollout.add_argument("--video", default=None, help="write an mp4 of the first episodes here")
+    rollout.add_argument(
+        "--video",
+        default=None,
+        help="write an mp4 of the first episodes (recorded while they are evaluated) here",
+    )
     rollout.add_argument("--video-episodes", type=int, default=3, help="episodes in the video")
     rollout.add_argument("--camera", default="overview", help="camera of the video")
     rollout.set_defaults(func=_rollout)

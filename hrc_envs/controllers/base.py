@@ -13,7 +13,8 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
-from hrc_envs.envs.base import ACTION_DIM, ACTION_SCALE
+from hrc_envs.conventions import ACTION_DIM
+from hrc_envs.envs.base import ACTION_SCALE
 
 __all__ = ["ACTION_DIM", "ACTION_SCALE", "Controller", "ZeroController"]
 

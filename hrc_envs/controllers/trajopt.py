@@ -34,6 +34,7 @@ import numpy as np
 import torch
 
 from hrc_envs.controllers.base import ACTION_DIM, ACTION_SCALE
+from hrc_envs.conventions import DT
 from hrc_envs.episodes import Episode
 from hrc_envs.errors import InvalidInputError, UnknownNameError, check_number
 from hrc_envs.kinematics.human import STATE_DIM
@@ -880,5 +881,5 @@ class TrajOptController:
             human=np.asarray(result.human, dtype=float).copy(),
             robot=np.asarray(result.robot, dtype=float).copy(),
             human_offsets=np.asarray(state["human_offsets"], dtype=float).copy(),
-            dt=float(state.get("dt", 0.05)),
+            dt=float(state.get("dt", DT)),
         )

@@ -23,6 +23,7 @@ import numpy as np
 import torch
 from torch.utils.data import Dataset
 
+from hrc_envs.conventions import FPS
 from hrc_envs.data.mogaze import Recording, Segment
 from hrc_envs.errors import InvalidInputError, UnknownNameError, check_number
 from hrc_envs.kinematics.human import STATE_DIM
@@ -89,7 +90,7 @@ def _resample_segments(
     return out
 
 
-def to_fps(recording: Recording, fps: float = 20.0, *, offset: int = 0) -> Recording:
+def to_fps(recording: Recording, fps: float = FPS, *, offset: int = 0) -> Recording:
     """``recording`` at ``fps`` by frame picking (:func:`downsample`), with objects, gaze, segments.
 
     ``recording.fps / fps`` must be an integer (120 -> 20: factor 6). Output frame ``k`` is input
@@ -420,7 +421,7 @@ class MotionWindows(Dataset):
         input_frames: int = 20,
         output_frames: int = 40,
         stride: int = 10,
-        fps: float = 20.0,
+        fps: float = FPS,
         yaw_augmentation: bool = False,
         max_yaw: float = math.pi,
         yaw_center: Literal["origin", "last_input"] = "origin",

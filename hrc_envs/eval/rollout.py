@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from hrc_envs.conventions import FPS
 from hrc_envs.errors import InvalidInputError, UnknownNameError
 from hrc_envs.eval.metrics import ldlj, neg_mean_squared_jerk, sparc, travel_distance
 
@@ -40,8 +41,6 @@ __all__ = [
     "summarize",
 ]
 
-FPS = 20.0
-
 
 def _trajopt(**kwargs: Any):
     from hrc_envs.controllers.trajopt import ROLLOUT_SETTINGS, TrajOptController
@@ -50,9 +49,13 @@ def _trajopt(**kwargs: Any):
 
 
 def _sb3(algo: str) -> Callable[..., Any]:
-    def build(**kwargs: Any):
+    def build(policy: str | None = None, **kwargs: Any):
+        """Your policy file (``policy=PATH``: an SB3 zip, with ``<stem>_obsnorm.npz`` beside
+        it when it was trained with normalised observations), else the shipped one."""
         from hrc_envs.controllers.sb3 import SB3Controller
 
+        if policy is not None:
+            return SB3Controller(policy, algo=algo, **kwargs)
         return SB3Controller.pretrained(algo, **kwargs)
 
     return build
@@ -108,10 +111,12 @@ def controller_options(name: str) -> tuple[str, ...]:
             f"unknown controller {name!r}; valid controllers: {', '.join(CONTROLLERS)}"
         )
     params = list(inspect.signature(targets[name]).parameters.values())
+    names = []
     if name in ("ppo", "sac"):  # pretrained(algo, task, **kwargs) passes kwargs to __init__
         params += list(inspect.signature(SB3Controller).parameters.values())
-    skip = {"self", "algo", "path"}  # the algorithm is the name; the policy is the shipped one
-    names = [p.name for p in params if p.name not in skip and p.kind is not p.VAR_KEYWORD]
+        names.append("policy")  # a policy file of your own instead of the shipped one
+    skip = {"self", "algo", "path"}  # the algorithm is the name; the file is ``policy``
+    names += [p.name for p in params if p.name not in skip and p.kind is not p.VAR_KEYWORD]
     return tuple(dict.fromkeys(names))
 
 
@@ -339,7 +344,7 @@ def _worker(
 
 def evaluate(
     env_id: str,
-    controller: str,
+    controller: str | Any,
     episodes: int = 20,
     *,
     workers: int = 1,
@@ -347,27 +352,125 @@ def evaluate(
     env_kwargs: dict[str, Any] | None = None,
     controller_kwargs: dict[str, Any] | None = None,
     progress: bool = True,
+    record: int = 0,
+    camera: str = "overview",
 ) -> list[EpisodeResult]:
     """Run episodes ``0..episodes-1`` of ``env_id``'s test list with a controller, in parallel.
 
     Args:
+        controller: a name of :data:`CONTROLLERS` (built with ``controller_kwargs``), or a
+            controller object of your own (``reset(seed, info)``, ``act(observation, info)``),
+            which runs in this process (``workers=1``, no Ray).
         workers: local worker processes (1 = in this process). ray_address: run the episodes as Ray
             tasks on that cluster instead (``"auto"`` for a running local one).
         env_kwargs: passed to ``gymnasium.make`` (default: the held-out ``episodes="test"`` list).
+        record: episodes ``0..record-1`` are run in this process with ``render_mode="rgb_array"``
+            and keep their frames (``EpisodeResult.frames``, seen from ``camera``): the video is
+            of the evaluated episodes themselves. The camera is checked before any episode runs.
     """
     if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
         raise InvalidInputError(f"episodes must be a positive int, got {episodes!r}")
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise InvalidInputError(f"workers must be a positive int, got {workers!r}")
-    if controller not in CONTROLLERS:
-        raise UnknownNameError(
-            f"unknown controller {controller!r}; valid controllers: {', '.join(CONTROLLERS)}"
+    if isinstance(record, bool) or not isinstance(record, int) or not 0 <= record <= episodes:
+        raise InvalidInputError(
+            f"record must be an int in 0..episodes ({episodes}), got {record!r}"
         )
+    import gymnasium  # (hrc_envs, imported with this module, registered the ids)
+
+    if env_id not in gymnasium.registry:
+        from hrc_envs.envs.registration import ENV_IDS
+
+        raise UnknownNameError(f"unknown env id {env_id!r}; valid: {', '.join(ENV_IDS)}")
     env_kwargs = {"episodes": "test", **(env_kwargs or {})}
     controller_kwargs = dict(controller_kwargs or {})
-    chunks = [list(range(episodes))[i::workers] for i in range(min(workers, episodes))]
-    jobs = [(env_id, controller, env_kwargs, controller_kwargs, chunk) for chunk in chunks]
+    if isinstance(controller, str):
+        if controller not in CONTROLLERS:
+            raise UnknownNameError(
+                f"unknown controller {controller!r}; valid controllers: {', '.join(CONTROLLERS)}"
+            )
+        if controller_kwargs:
+            check_controller_options(controller, controller_kwargs)
+        label = controller
+    else:
+        if not (
+            callable(getattr(controller, "reset", None))
+            and callable(getattr(controller, "act", None))
+        ):
+            raise InvalidInputError(
+                f"controller must be a name ({', '.join(CONTROLLERS)}) or an object with "
+                f"reset(seed, info) and act(observation, info), got {type(controller).__name__}"
+            )
+        if workers != 1 or ray_address is not None or controller_kwargs:
+            raise InvalidInputError(
+                "a controller object runs in this process: use workers=1, no ray_address and "
+                "no controller_kwargs (or pass a controller name)"
+            )
+        label = getattr(controller, "name", type(controller).__name__)
+    from tqdm import tqdm
+
     results: list[EpisodeResult] = []
+    here = None if isinstance(controller, str) else controller
+
+    def run_here(indices: Sequence[int], **render: Any) -> None:
+        """Episodes in this process (recorded when ``render`` names a render mode)."""
+        nonlocal here
+        env = gymnasium.make(env_id, **render, **env_kwargs)  # (a bad camera fails here)
+        try:
+            if here is None:
+                here = make_controller(controller, **controller_kwargs)
+            for i in tqdm(indices, desc=f"{label} on {env_id}", disable=not progress):
+                results.append(run_episode(env, here, i, env_id=env_id, record=bool(render)))
+        finally:
+            env.close()
+
+    if record:
+        run_here(range(record), render_mode="rgb_array", camera=camera)
+    remaining = list(range(record, episodes))
+    if not remaining:
+        pass
+    elif ray_address is not None:  # one Ray task per episode: a cluster spreads them all
+        try:
+            import ray
+        except ImportError as error:
+            raise InvalidInputError(
+                "--ray-address needs Ray: pip install 'hrc_envs[ray]'"
+            ) from error
+        try:
+            ray.init(address=ray_address, ignore_reinit_error=True)
+        except (ConnectionError, RuntimeError, ValueError) as error:  # no cluster, bad address
+            first = str(error).strip().splitlines()[0] if str(error).strip() else ""
+            raise InvalidInputError(
+                f"could not connect to Ray at {ray_address!r} ({type(error).__name__}: {first}); "
+                "start one with 'ray start --head' or pass a cluster address (ray://HOST:10001 "
+                "needs pip install 'ray[client]')"
+            ) from error
+        remote = ray.remote(_worker)
+        pending = [
+            remote.remote((env_id, controller, env_kwargs, controller_kwargs, [i]))
+            for i in remaining
+        ]
+        with tqdm(total=len(pending), desc=f"{label} on {env_id}", disable=not progress) as bar:
+            while pending:
+                done, pending = ray.wait(pending, num_returns=1)
+                results.extend(ray.get(done[0]))
+                bar.update(1)
+    elif workers == 1 or here is not None:
+        run_here(remaining)
+    else:
+        chunks = [remaining[i::workers] for i in range(min(workers, len(remaining)))]
+        jobs = [(env_id, controller, env_kwargs, controller_kwargs, chunk) for chunk in chunks]
+        with ProcessPoolExecutor(max_workers=len(jobs)) as pool:
+            for part in tqdm(
+                pool.map(_worker, jobs),
+                total=len(jobs),
+                desc=f"{label} on {env_id}",
+                disable=not progress,
+            ):
+                results.extend(part)
+    return sorted(results, key=lambda r: r.episode)
+    chunks = [remaining[i::workers] for i in range(min(workers, len(remaining)))]
+    jobs = [(env_id, controller, env_kwargs, controller_kwargs, chunk) for chunk in chunks]
     if ray_address is not None:
         try:
             import ray
@@ -375,7 +478,15 @@ def evaluate(
             raise InvalidInputError(
                 "--ray-address needs Ray: pip install 'hrc_envs[ray]'"
             ) from error
-        ray.init(address=ray_address, ignore_reinit_error=True)
+        try:
+            ray.init(address=ray_address, ignore_reinit_error=True)
+        except (ConnectionError, RuntimeError, ValueError) as error:  # no cluster, bad address
+            first = str(error).strip().splitlines()[0] if str(error).strip() else ""
+            raise InvalidInputError(
+                f"could not connect to Ray at {ray_address!r} ({type(error).__name__}: {first}); "
+                "start one with 'ray start --head' or pass a cluster address (ray://HOST:10001 "
+                "needs pip install 'ray[client]')"
+            ) from error
         remote = ray.remote(_worker)
         for part in ray.get([remote.remote(job) for job in jobs]):
             results.extend(part)

@@ -21,6 +21,7 @@ from typing import Any, NamedTuple
 import numpy as np
 import torch
 
+from hrc_envs.conventions import HUMAN_STATE_DIM
 from hrc_envs.errors import InvalidInputError, UnknownNameError
 from hrc_envs.kinematics.rotations import euler_xyz_to_matrix
 
@@ -64,7 +65,7 @@ STATE_NAMES: tuple[str, ...] = (
 )
 """The 66 MoGaze state names in file order (``baseTransX`` ... ``rToeRotZ``)."""
 
-STATE_DIM = len(STATE_NAMES)
+STATE_DIM = HUMAN_STATE_DIM
 
 NUM_JOINTS = len(JOINT_NAMES)
 

@@ -32,6 +32,7 @@ import numpy as np
 import torch
 from torch import Tensor
 
+from hrc_envs.conventions import DT, ROBOT_CONTROL_DIM, ROBOT_STATE_DIM
 from hrc_envs.errors import InvalidInputError, UnknownNameError
 
 __all__ = [
@@ -59,10 +60,10 @@ ARM_JOINTS: tuple[str, ...] = (
 BASE_JOINTS: tuple[str, ...] = ("base_x", "base_y", "base_yaw")
 """The planar base joints: world x slide (m), world y slide (m), yaw hinge about world z (rad)."""
 
-STATE_DIM = 3 + len(ARM_JOINTS)
+STATE_DIM = ROBOT_STATE_DIM
 """Length of the robot state (x, y, yaw, 5 arm joints)."""
 
-CONTROL_DIM = 2 + len(ARM_JOINTS)
+CONTROL_DIM = ROBOT_CONTROL_DIM
 """Length of the robot control (forward speed, yaw rate, 5 arm joint velocities)."""
 
 _ROOT_BODY = "base_link"
@@ -565,7 +566,7 @@ class PepperKinematics:
 # ---------------------------------------------------------------------- velocity model f^R
 
 
-def pepper_dynamics(state: Tensor, control: Tensor, dt: float = 0.05) -> Tensor:
+def pepper_dynamics(state: Tensor, control: Tensor, dt: float = DT) -> Tensor:
     """One step of the thesis's velocity model f^R (section 5.5), explicit Euler.
 
     ``x' = x + cos(yaw) v dt``, ``y' = y + sin(yaw) v dt``, ``yaw' = yaw + omega dt``,
@@ -595,7 +596,7 @@ def pepper_dynamics(state: Tensor, control: Tensor, dt: float = 0.05) -> Tensor:
     return state + delta * dt
 
 
-def rollout_dynamics(state0: Tensor, controls: Tensor, dt: float = 0.05) -> Tensor:
+def rollout_dynamics(state0: Tensor, controls: Tensor, dt: float = DT) -> Tensor:
     """Roll :func:`pepper_dynamics` over a control sequence, vectorised with cumulative sums.
 
     Args:

@@ -33,6 +33,7 @@ import numpy as np
 import torch
 from torch import Tensor
 
+from hrc_envs.conventions import FPS
 from hrc_envs.errors import InvalidInputError
 from hrc_envs.kinematics.human import STATE_DIM
 from hrc_envs.predict.adjoint import (
@@ -112,7 +113,7 @@ class HumanModel:
         self.dtype = dtype
         self.horizon = horizon
         self.history = hist[None]
-        fps = float(getattr(model.config, "fps", 20.0))
+        fps = float(getattr(model.config, "fps", FPS))
         self.control_scale = 1.0 / fps if control_scale is None else float(control_scale)
         self.additive = model.controls_dim is None
         if basis not in (None, "planar"):

@@ -25,6 +25,7 @@ import numpy as np
 import torch
 from torch import Tensor
 
+from hrc_envs.conventions import DT
 from hrc_envs.errors import InvalidInputError
 from hrc_envs.kinematics.human import STATE_DIM as HUMAN_DIM
 from hrc_envs.kinematics.human import HumanKinematics
@@ -112,7 +113,7 @@ class Problem:
         robot_previous_control: Sequence[float] | np.ndarray | None = None,
         human_kinematics: HumanKinematics | None = None,
         robot_kinematics: PepperKinematics | None = None,
-        dt: float = 0.05,
+        dt: float = DT,
         epsilon: float = DEFAULT_EPSILON,
         human_bound: float | Sequence[float] | None = None,
         arm_limits: bool = True,

@@ -17,22 +17,21 @@ import math
 import numpy as np
 import torch
 
+from hrc_envs.conventions import FPS
 from hrc_envs.data.mogaze import Recording, Segment
 from hrc_envs.episodes import Episode, make_episodes
 from hrc_envs.kinematics.human import STATE_NAMES, HumanKinematics, standing_state
 
 __all__ = ["toy_episodes", "toy_recording"]
 
-_FPS = 20.0
-
 
 def toy_recording(name: str = "p2_1", seconds: float = 60.0, seed: int = 0) -> Recording:
     """A 20 fps recording of the back-and-forth walk (see the module docstring)."""
     rng = np.random.default_rng(seed)
-    frames = int(seconds * _FPS)
+    frames = int(seconds * FPS)
     x_lo, x_hi, y0 = -1.0, 1.0, 1.3 + 0.03 * rng.standard_normal()
-    speed, pause = 0.7, int(1.0 * _FPS)
-    walk = int((x_hi - x_lo) / speed * _FPS)
+    speed, pause = 0.7, int(1.0 * FPS)
+    walk = int((x_hi - x_lo) / speed * FPS)
     states = []
     segments: list[Segment] = []
     x, direction, t, phase_start = x_lo, 1.0, 0, 0
@@ -52,7 +51,7 @@ def toy_recording(name: str = "p2_1", seconds: float = 60.0, seed: int = 0) -> R
             states.append(standing(x, y0, yaw))
         t += pause
         for k in range(walk):
-            x += direction * speed / _FPS
+            x += direction * speed / FPS
             s = standing(x, y0, yaw)
             s[3 + 3 * 10 + 1] += 0.15 * math.sin(2 * math.pi * k / 20)  # rShoulder swing
             states.append(s)
@@ -68,7 +67,7 @@ def toy_recording(name: str = "p2_1", seconds: float = 60.0, seed: int = 0) -> R
     cup[:, :3] = palms
     cup[:, 6] = 1.0
     segs = [s for s in segments if s.start < frames]
-    return Recording(name=name, human=human, fps=_FPS, objects={"cup_red": cup}, segments=segs)
+    return Recording(name=name, human=human, fps=FPS, objects={"cup_red": cup}, segments=segs)
 
 
 @functools.lru_cache(maxsize=8)

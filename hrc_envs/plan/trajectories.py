@@ -14,6 +14,7 @@ from typing import Literal
 
 from torch import Tensor
 
+from hrc_envs.conventions import DT, HUMAN_STATE_DIM, ROBOT_STATE_DIM
 from hrc_envs.errors import InvalidInputError, UnknownNameError
 from hrc_envs.kinematics.human import JOINT_NAMES, PALM_NAMES, HumanKinematics
 from hrc_envs.kinematics.pepper import PepperKinematics
@@ -59,9 +60,13 @@ class Trajectories:
         robot: Tensor,
         human_kinematics: HumanKinematics,
         robot_kinematics: PepperKinematics,
-        dt: float = 0.05,
+        dt: float = DT,
     ) -> None:
-        if human.shape[-1] != 66 or robot.shape[-1] != 8 or human.shape[-2] != robot.shape[-2]:
+        if (
+            human.shape[-1] != HUMAN_STATE_DIM
+            or robot.shape[-1] != ROBOT_STATE_DIM
+            or human.shape[-2] != robot.shape[-2]
+        ):
             raise InvalidInputError(
                 f"expected human [..., T, 66] and robot [..., T, 8] with the same T, got "
                 f"{tuple(human.shape)} and {tuple(robot.shape)}"

@@ -18,6 +18,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from hrc_envs.conventions import FPS
 from hrc_envs.errors import InvalidInputError
 from hrc_envs.predict.config import ARCHITECTURES, PredictorConfig
 from hrc_envs.predict.evaluation import DEFAULT_HORIZONS_S
@@ -170,7 +171,7 @@ def _windows(recordings: list[Any], goal: bool, history: int, future: int, strid
     from hrc_envs.predict.data import GoalWindows
 
     kind = GoalWindows if goal else MotionWindows
-    return kind(recordings, input_frames=history, output_frames=future, stride=stride, fps=20.0)
+    return kind(recordings, input_frames=history, output_frames=future, stride=stride, fps=FPS)
 
 
 def train_command(args: argparse.Namespace) -> int:
@@ -234,7 +235,7 @@ def evaluate_command(args: argparse.Namespace) -> int:
     )
     from hrc_envs.predict.registry import build_predictor
 
-    future = max(horizon_frames(args.horizons, 20.0))
+    future = max(horizon_frames(args.horizons, FPS))
     models = []
     for spec in args.checkpoints:
         if spec == "zerovel":
@@ -259,7 +260,7 @@ def evaluate_command(args: argparse.Namespace) -> int:
             model,
             windows[goal],
             args.horizons,
-            20.0,
+            FPS,
             batch_size=args.batch_size,
             device=args.device,
         )

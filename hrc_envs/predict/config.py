@@ -11,6 +11,7 @@ import math
 from dataclasses import asdict, dataclass, fields
 from typing import Any
 
+from hrc_envs.conventions import FPS
 from hrc_envs.errors import InvalidInputError, UnknownNameError
 
 __all__ = ["ARCHITECTURES", "PredictorConfig", "did_you_mean"]
@@ -89,7 +90,7 @@ class PredictorConfig:
     goal: bool | None = None
     history_frames: int = 20
     horizon: int = 40
-    fps: float = 20.0
+    fps: float = FPS
     output_scale: float = 0.1
 
     def __post_init__(self) -> None:

@@ -13,6 +13,7 @@ import torch
 from torch import Tensor
 from torch.utils.data import Dataset
 
+from hrc_envs.conventions import FPS
 from hrc_envs.data.mogaze import Recording
 from hrc_envs.data.windows import MotionWindows, pick_place_events
 
@@ -48,7 +49,7 @@ class GoalWindows(Dataset):
         input_frames: int = 20,
         output_frames: int = 40,
         stride: int = 10,
-        fps: float = 20.0,
+        fps: float = FPS,
     ) -> None:
         self.windows = MotionWindows(
             recordings,

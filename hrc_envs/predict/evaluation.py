@@ -28,6 +28,7 @@ from typing import Any
 import torch
 from torch import Tensor
 
+from hrc_envs.conventions import FPS
 from hrc_envs.errors import InvalidInputError
 from hrc_envs.kinematics.human import JOINT_NAMES, STATE_DIM
 from hrc_envs.kinematics.rotations import euler_xyz_to_matrix, geodesic_angle
@@ -131,7 +132,7 @@ def evaluate(
     model: MotionPredictor,
     windows: Any,
     horizons_s: Sequence[float] = DEFAULT_HORIZONS_S,
-    fps: float = 20.0,
+    fps: float = FPS,
     *,
     batch_size: int = 256,
     device: str | torch.device | None = None,

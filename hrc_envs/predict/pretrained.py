@@ -42,6 +42,7 @@ from typing import Any
 
 import torch
 
+from hrc_envs.conventions import FPS
 from hrc_envs.errors import InvalidInputError, UnknownNameError
 from hrc_envs.predict.base import MotionPredictor
 from hrc_envs.predict.checkpoint import load_checkpoint, read_checkpoint, save_checkpoint
@@ -283,7 +284,7 @@ def _test_metrics(model: MotionPredictor, data: Path) -> dict[str, Any]:
 
     split = _load_split(data, None, 0.2)
     windows = _windows(split.test, model.takes_goal, 20, 40, 10)
-    table = evaluate(model, windows, (0.5, 1.0, 2.0), 20.0)
+    table = evaluate(model, windows, (0.5, 1.0, 2.0), FPS)
     return {
         "test_windows": table.windows,
         "horizons_s": list(table.horizons_s),

@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from hrc_envs.conventions import FPS
 from hrc_envs.eval.metrics import ldlj, neg_mean_squared_jerk, sparc, travel_distance
 from hrc_envs.plan.experiments.resume import atomic_write_text, merge_rows, tmp_path
 from hrc_envs.plan.methods import MethodConfig
@@ -28,8 +29,6 @@ __all__ = [
     "write_results",
     "write_rows",
 ]
-
-FPS = 20.0
 
 
 @dataclass(frozen=True)

@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from hrc_envs.conventions import FPS
 from hrc_envs.episodes import Episode
 from hrc_envs.kinematics.human import JOINT_NAMES
 from hrc_envs.kinematics.rotations import euler_xyz_to_matrix, geodesic_angle
@@ -52,7 +53,7 @@ def prediction_errors(
     base = (p[:, :3] - q[:, :3]).norm(dim=-1)
     out: dict[str, float] = {}
     for t in horizons_s:
-        k = round(t * 20.0) - 1
+        k = round(t * FPS) - 1
         if k >= p.shape[0]:
             continue
         out[f"base@{t:g}"] = float(base[k])
