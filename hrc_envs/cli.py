@@ -75,12 +75,9 @@ def _rollout(args: argparse.Namespace) -> int:
         options["policy"] = args.policy
     record = 0
     if args.video:
-        if not 1 <= args.video_episodes <= args.episodes:
-            raise InvalidInputError(
-                f"--video-episodes must be in 1..--episodes ({args.episodes}), got "
-                f"{args.video_episodes}"
-            )
-        record = args.video_episodes
+        if args.video_episodes < 1:
+            raise InvalidInputError(f"--video-episodes must be >= 1, got {args.video_episodes}")
+        record = min(args.video_episodes, args.episodes)
     results = evaluate(
         args.env,
         args.controller,
@@ -201,7 +198,9 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="write an mp4 of the first episodes (recorded while they are evaluated) here",
     )
-    rollout.add_argument("--video-episodes", type=int, default=3, help="episodes in the video")
+    rollout.add_argument(
+        "--video-episodes", type=int, default=3, help="episodes in the video (at most --episodes)"
+    )
     rollout.add_argument("--camera", default="overview", help="camera of the video")
     rollout.set_defaults(func=_rollout)
 
