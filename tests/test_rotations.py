@@ -9,6 +9,8 @@ import pytest
 import torch
 from scipy.spatial.transform import Rotation
 
+from hrc_envs.data.gaze_synth import joint_poses
+from hrc_envs.data.synthetic.geometry import euler_to_matrix, matrix_to_euler
 from hrc_envs.errors import InvalidInputError
 from hrc_envs.kinematics.rotations import (
     euler_xyz_to_matrix,
@@ -21,6 +23,7 @@ from hrc_envs.kinematics.rotations import (
     quaternion_wxyz_to_xyzw,
     quaternion_xyzw_to_wxyz,
     rotation_6d_to_euler_xyz,
+    rotation_6d_to_euler_xyz_elementwise,
     rotation_6d_to_matrix,
     yaw_matrix,
 )
@@ -292,3 +295,41 @@ def test_non_numeric_inputs_raise_invalid_input() -> None:
         euler_xyz_to_matrix(torch.zeros(3, dtype=torch.bool))
     with pytest.raises(InvalidInputError, match="tensor or an array of numbers"):
         yaw_matrix("north")
+
+
+def test_elementwise_6d_to_euler_agrees_with_the_matrix_route_and_ignores_the_rest_of_the_tensor():
+    d6 = torch.randn(300, 6, dtype=torch.float64, generator=torch.Generator().manual_seed(11))
+    angles = rotation_6d_to_euler_xyz_elementwise(d6)
+    torch.testing.assert_close(angles, rotation_6d_to_euler_xyz(d6), rtol=0, atol=1e-12)
+    torch.testing.assert_close(euler_xyz_to_matrix(angles), rotation_6d_to_matrix(d6))
+    assert all(
+        torch.equal(angles[i], rotation_6d_to_euler_xyz_elementwise(d6[i])) for i in range(7)
+    )
+
+
+def test_numpy_euler_twins_agree_with_the_torch_conversions():
+    angles = random_angles(400, torch.float64, seed=12)
+    m = euler_to_matrix(angles.numpy())
+    torch.testing.assert_close(torch.from_numpy(m), euler_xyz_to_matrix(angles), rtol=0, atol=1e-15)
+    # small batches (what the synthetic generator converts) are bit for bit the torch result
+    assert np.array_equal(
+        euler_to_matrix(angles[:21].numpy()), euler_xyz_to_matrix(angles[:21]).numpy()
+    )
+    away = angles[100:]  # matrix_to_euler is documented for |b| away from pi/2
+    back = matrix_to_euler(euler_xyz_to_matrix(away).numpy())
+    torch.testing.assert_close(
+        torch.from_numpy(back), matrix_to_euler_xyz(euler_xyz_to_matrix(away))
+    )
+
+
+def test_numpy_joint_chain_agrees_with_the_torch_human_kinematics():
+    from hrc_envs.kinematics.human import DEFAULT_OFFSETS, JOINT_NAMES, HumanKinematics
+
+    rng = np.random.default_rng(13)
+    human = rng.uniform(-1.0, 1.0, (50, 66))
+    fk = HumanKinematics(DEFAULT_OFFSETS).forward(torch.from_numpy(human))
+    for joint in ("rAnkle", "head", "rWrist"):
+        position, rotation = joint_poses(human, DEFAULT_OFFSETS, joint)
+        j = JOINT_NAMES.index(joint)
+        np.testing.assert_allclose(position, fk.positions[:, j].numpy(), rtol=0, atol=1e-12)
+        np.testing.assert_allclose(rotation, fk.rotations[:, j].numpy(), rtol=0, atol=1e-12)

@@ -53,6 +53,7 @@ from scipy.signal import lfilter
 from scipy.spatial.transform import Rotation
 
 from hrc_envs.data.mogaze import MOGAZE_FPS, Segment
+from hrc_envs.data.synthetic.geometry import euler_to_matrix
 from hrc_envs.errors import InvalidInputError, check_number
 from hrc_envs.kinematics.human import (
     JOINT_NAMES,
@@ -264,23 +265,6 @@ def _tangent_basis(d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return e1, np.cross(e1, d)
 
 
-def _euler_xyz_matrix(angles: np.ndarray) -> np.ndarray:
-    """``R = Rx(a) · Ry(b) · Rz(c)`` (intrinsic XYZ) of angles ``[N, 3]`` (rad), ``[N, 3, 3]``."""
-    ca, cb, cc = np.cos(angles).T
-    sa, sb, sc = np.sin(angles).T
-    out = np.empty((len(angles), 3, 3))
-    out[:, 0, 0] = cb * cc
-    out[:, 0, 1] = -cb * sc
-    out[:, 0, 2] = sb
-    out[:, 1, 0] = ca * sc + sa * sb * cc
-    out[:, 1, 1] = ca * cc - sa * sb * sc
-    out[:, 1, 2] = -sa * cb
-    out[:, 2, 0] = sa * sc - ca * sb * cc
-    out[:, 2, 1] = sa * cc + ca * sb * sc
-    out[:, 2, 2] = ca * cb
-    return out
-
-
 def joint_poses(
     human: np.ndarray, offsets: np.ndarray, joint: str | int
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -305,7 +289,7 @@ def joint_poses(
     for j in chain:
         if j != chain[0]:
             position = position + np.einsum("fij,j->fi", rotation, offsets[j])
-        rotation = rotation @ _euler_xyz_matrix(angles[:, j])
+        rotation = rotation @ euler_to_matrix(angles[:, j])
     return position, rotation
 
 

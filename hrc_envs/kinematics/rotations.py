@@ -20,6 +20,7 @@ Conventions:
 
 from __future__ import annotations
 
+import math
 from typing import Any, TypeVar
 
 import numpy as np
@@ -28,6 +29,7 @@ import torch
 from hrc_envs.errors import InvalidInputError
 
 __all__ = [
+    "GRAM_SCHMIDT_EPS",
     "euler_xyz_to_matrix",
     "euler_xyz_to_rotation_6d",
     "geodesic_angle",
@@ -38,6 +40,7 @@ __all__ = [
     "quaternion_wxyz_to_xyzw",
     "quaternion_xyzw_to_wxyz",
     "rotation_6d_to_euler_xyz",
+    "rotation_6d_to_euler_xyz_elementwise",
     "rotation_6d_to_matrix",
     "yaw_matrix",
 ]
@@ -303,6 +306,56 @@ def rotation_6d_to_euler_xyz(d6: torch.Tensor) -> torch.Tensor:
     """
     d6 = _checked(d6, (6,), "d6", "rotation_6d_to_euler_xyz")
     return matrix_to_euler_xyz(rotation_6d_to_matrix(d6))
+
+
+GRAM_SCHMIDT_EPS = 1e-12
+"""The smallest norm Gram-Schmidt divides by (as ``torch.nn.functional.normalize``)."""
+
+
+def _atan2(y: torch.Tensor, x: torch.Tensor) -> torch.Tensor:
+    """``atan2(y, x)`` from ``torch.atan`` (element-wise exact, gradients finite off (0, 0))."""
+    swap = y.abs() > x.abs()
+    num = torch.where(swap, x, y)
+    den = torch.where(swap, y, x)
+    den = torch.where(den == 0, torch.ones_like(den), den)
+    t = torch.atan(num / den)  # |num / den| <= 1
+    half_pi = torch.full_like(t, math.pi / 2)
+    pi = torch.full_like(t, math.pi)
+    return torch.where(
+        swap,
+        torch.copysign(half_pi, y) - t,
+        torch.where(x < 0, t + torch.copysign(pi, y), t),
+    )
+
+
+def rotation_6d_to_euler_xyz_elementwise(d6: torch.Tensor) -> torch.Tensor:
+    """Intrinsic XYZ Euler angles of 6-D vectors by element-wise operations only: the
+    predictors' output conversion (``[..., 6]``, not necessarily orthonormal, -> ``[..., 3]``).
+
+    Gram-Schmidt as :func:`rotation_6d_to_matrix` (norms clamped at 1e-12), then
+    ``b = asin(R02)``, ``a = atan2(-R12, R22)``, ``c = atan2(-R01, R00)``, with ``atan2`` built
+    from ``torch.atan`` (:func:`_atan2`), so that the result for one vector does not depend on what
+    else is in the tensor (``torch.atan2``'s CPU kernel rounds differently in the vectorised body
+    and the tail of a tensor). It agrees with :func:`rotation_6d_to_euler_xyz` to rounding error
+    away from gimbal lock; at gimbal lock (``|b| = pi/2``) only that one keeps the rotation about
+    the common axis. The NumPy kernels of the predictor (``predict/cpu_kernel.py``,
+    ``predict/adjoint.py``) are tested against this definition.
+    """
+    x1, y1, z1, x2, y2, z2 = d6.unbind(-1)
+    n1 = torch.sqrt(x1 * x1 + y1 * y1 + z1 * z1).clamp_min(GRAM_SCHMIDT_EPS)
+    x1, y1, z1 = x1 / n1, y1 / n1, z1 / n1
+    dot = x1 * x2 + y1 * y2 + z1 * z2
+    x2, y2, z2 = x2 - dot * x1, y2 - dot * y1, z2 - dot * z1
+    n2 = torch.sqrt(x2 * x2 + y2 * y2 + z2 * z2).clamp_min(GRAM_SCHMIDT_EPS)
+    x2, y2, z2 = x2 / n2, y2 / n2, z2 / n2
+    # third column b1 x b2 = (R02, R12, R22)
+    r02 = y1 * z2 - z1 * y2
+    r12 = z1 * x2 - x1 * z2
+    r22 = x1 * y2 - y1 * x2
+    a = _atan2(-r12, r22)
+    b = torch.asin(r02.clamp(-1.0, 1.0))
+    c = _atan2(-x2, x1)
+    return torch.stack((a, b, c), dim=-1)
 
 
 def geodesic_angle(matrix1: torch.Tensor, matrix2: torch.Tensor) -> torch.Tensor:

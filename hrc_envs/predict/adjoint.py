@@ -36,10 +36,11 @@ from typing import Any
 import numpy as np
 from scipy.special import expit
 
+from hrc_envs.kinematics.rotations import GRAM_SCHMIDT_EPS as _EPS
 from hrc_envs.predict.cpu_kernel import IDENTITY, Frame, world_poses
 from hrc_envs.predict.goal import goal_to_frame
 from hrc_envs.predict.recurrent import RecurrentPredictor, RecurrentState
-from hrc_envs.predict.representation import _EPS, POSE6D_DIM
+from hrc_envs.predict.representation import POSE6D_DIM
 
 __all__ = [
     "DecoderLinearization",
@@ -342,7 +343,9 @@ class StatesLinearization:
     The same maths as ``pose6d_to_state(from_heading_frame(frames, heading))``: the heading
     turn of the base, Gram-Schmidt of every joint's two 6-D columns, intrinsic XYZ Euler angles
     ``a = atan2(-R12, R22)``, ``b = asin(R02)``, ``c = atan2(-R01, R00)`` (norms clamped at
-    ``1e-12``, ``R02`` at ``[-1, 1]``, as there). The derivative terms are computed once here; a
+    ``1e-12``, ``R02`` at ``[-1, 1]``, as
+    :func:`~hrc_envs.kinematics.rotations.rotation_6d_to_euler_xyz_elementwise`, against which it
+    is tested). The derivative terms are computed once here; a
     pullback is a few whole-array products over all cotangents at once.
 
     Attributes:

@@ -50,7 +50,6 @@ __all__ = [
 ]
 
 _JOINTS = len(JOINT_NAMES)
-_EPS = 1e-12  # the smallest norm Gram-Schmidt divides by, as representation._EPS
 
 Frame = tuple[float, float, float, float]
 """A heading frame as plain floats: origin x, y (m) and the heading's cos, sin."""
@@ -573,7 +572,8 @@ def rotation_6d_to_euler_into(d6: np.ndarray, out: np.ndarray) -> None:
     """6-D rotations ``d6 [6, ...]`` (not necessarily orthonormal) to intrinsic XYZ Euler angles
     written to ``out [3, ...]`` (rad, any strides; computed in float64).
 
-    The rotation of :func:`hrc_envs.predict.representation.pose6d_to_state` (Gram-Schmidt, then
+    The NumPy fused form of
+    :func:`hrc_envs.kinematics.rotations.rotation_6d_to_euler_xyz_elementwise` (Gram-Schmidt, then
     ``b = asin(R02)``, ``a = atan2(-R12, R22)``, ``c = atan2(-R01, R00)``), in the form of
     :func:`_euler_calls`.
     """

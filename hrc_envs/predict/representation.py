@@ -4,11 +4,10 @@ Inside every learned predictor a MoGaze state (66 = base position + 21 joints x 
 is a 129-vector, ``[base position (3, m), 21 x 6-D rotation]``; the 6-D of a rotation is its matrix's
 first two columns (Zhou et al. 2019, :func:`hrc_envs.kinematics.rotations.matrix_to_rotation_6d`).
 :class:`Rotation6DLayer` converts at the model's input and output, so public APIs take and return
-66-vectors. The output conversion (Gram-Schmidt, then Euler) is written here with element-wise
-operations only, so that a frame converted alone and the same frame converted inside a whole
-predicted sequence agree bit for bit (``torch.atan2``'s CPU kernel rounds differently in the
-vectorised body and the tail of a tensor; the atan-based :func:`_atan2` below does not). It agrees
-with :func:`hrc_envs.kinematics.rotations.rotation_6d_to_euler_xyz` to rounding error.
+66-vectors. The output conversion (Gram-Schmidt, then Euler) is
+:func:`hrc_envs.kinematics.rotations.rotation_6d_to_euler_xyz_elementwise`: element-wise operations
+only, so that a frame converted alone and the same frame converted inside a whole predicted
+sequence agree bit for bit.
 
 PVRED works in a *heading frame* (:class:`HeadingFrame`): the world translated so that the base of
 the last observed frame is at x = y = 0 and turned about the vertical axis so that the base's
@@ -20,14 +19,16 @@ prediction back to the world costs one element-wise pass over the output sequenc
 
 from __future__ import annotations
 
-import math
 from typing import NamedTuple
 
 import torch
 from torch import Tensor, nn
 
 from hrc_envs.kinematics.human import JOINT_NAMES, STATE_DIM
-from hrc_envs.kinematics.rotations import euler_xyz_to_rotation_6d
+from hrc_envs.kinematics.rotations import (
+    euler_xyz_to_rotation_6d,
+    rotation_6d_to_euler_xyz_elementwise,
+)
 
 __all__ = [
     "POSE6D_DIM",
@@ -45,53 +46,12 @@ NUM_JOINTS = len(JOINT_NAMES)
 POSE6D_DIM = 3 + 6 * NUM_JOINTS
 """Size of the internal pose vector: base position (3) + 21 joints x 6-D (126) = 129."""
 
-_EPS = 1e-12
-
 
 def state_to_pose6d(state: Tensor) -> Tensor:
     """MoGaze states to internal poses: ``[..., 66]`` (m, rad) -> ``[..., 129]``."""
     angles = state[..., 3:].unflatten(-1, (NUM_JOINTS, 3))
     rot6d = euler_xyz_to_rotation_6d(angles).flatten(-2)
     return torch.cat((state[..., :3], rot6d), dim=-1)
-
-
-def _atan2(y: Tensor, x: Tensor) -> Tensor:
-    """``atan2(y, x)`` from ``torch.atan`` (element-wise exact, gradients finite off (0, 0))."""
-    swap = y.abs() > x.abs()
-    num = torch.where(swap, x, y)
-    den = torch.where(swap, y, x)
-    den = torch.where(den == 0, torch.ones_like(den), den)
-    t = torch.atan(num / den)  # |num / den| <= 1
-    half_pi = torch.full_like(t, math.pi / 2)
-    pi = torch.full_like(t, math.pi)
-    return torch.where(
-        swap,
-        torch.copysign(half_pi, y) - t,
-        torch.where(x < 0, t + torch.copysign(pi, y), t),
-    )
-
-
-def _rotation_6d_to_euler(d6: Tensor) -> Tensor:
-    """``[..., 6]`` (not necessarily orthonormal) -> intrinsic XYZ Euler ``[..., 3]`` (rad).
-
-    Gram-Schmidt as :func:`~hrc_envs.kinematics.rotations.rotation_6d_to_matrix`, then
-    ``R = Rx(a) Ry(b) Rz(c)``: ``b = asin(R02)``, ``a = atan2(-R12, R22)``, ``c = atan2(-R01, R00)``.
-    """
-    x1, y1, z1, x2, y2, z2 = d6.unbind(-1)
-    n1 = torch.sqrt(x1 * x1 + y1 * y1 + z1 * z1).clamp_min(_EPS)
-    x1, y1, z1 = x1 / n1, y1 / n1, z1 / n1
-    dot = x1 * x2 + y1 * y2 + z1 * z2
-    x2, y2, z2 = x2 - dot * x1, y2 - dot * y1, z2 - dot * z1
-    n2 = torch.sqrt(x2 * x2 + y2 * y2 + z2 * z2).clamp_min(_EPS)
-    x2, y2, z2 = x2 / n2, y2 / n2, z2 / n2
-    # third column b1 x b2 = (R02, R12, R22)
-    r02 = y1 * z2 - z1 * y2
-    r12 = z1 * x2 - x1 * z2
-    r22 = x1 * y2 - y1 * x2
-    a = _atan2(-r12, r22)
-    b = torch.asin(r02.clamp(-1.0, 1.0))
-    c = _atan2(-x2, x1)
-    return torch.stack((a, b, c), dim=-1)
 
 
 def pose6d_to_state(pose: Tensor) -> Tensor:
@@ -101,7 +61,7 @@ def pose6d_to_state(pose: Tensor) -> Tensor:
     Element-wise: the result for one frame does not depend on what else is in the tensor.
     """
     d6 = pose[..., 3:].unflatten(-1, (NUM_JOINTS, 6))
-    angles = _rotation_6d_to_euler(d6).flatten(-2)
+    angles = rotation_6d_to_euler_xyz_elementwise(d6).flatten(-2)
     return torch.cat((pose[..., :3], angles), dim=-1)
 
 
