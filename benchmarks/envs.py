@@ -1,7 +1,8 @@
-"""Steps per second of the HRC environments against gymnasium's Humanoid-v5 (issue 6).
+"""Steps per second of the HRC environments against gymnasium's Humanoid-v5 (issues 6 and 17).
 
-Target: a single ``HRC-Handover-v0`` env with the default ``goal`` human steps at least half as
-fast as ``gymnasium.make("Humanoid-v5")`` stepped with random actions in the same process and run.
+Target (issue 17; issue 6 asked for 0.5x): a single ``HRC-Handover-v0`` env with the default
+``goal`` human steps at least 0.75x as fast as ``gymnasium.make("Humanoid-v5")`` stepped with
+random actions in the same process and run.
 
 Every env is made with default kwargs and stepped with random actions (drawn from its action space,
 seeded, before the timed block), reset when an episode ends (the resets are timed too: a rollout
@@ -58,7 +59,7 @@ from machine_info import describe, write_json
 ROOT = Path(__file__).resolve().parents[1]
 ENV_IDS = ("HRC-Handover-v0", "HRC-Avoidance-v0", "HRC-PickHandover-v0")
 REFERENCE = "Humanoid-v5"
-TARGET = 0.5
+TARGET = 0.75
 CLOCKS: dict[str, Callable[[], float]] = {"cpu": time.thread_time, "wall": time.perf_counter}
 
 
@@ -148,7 +149,7 @@ def breakdown_env(
     runner.block(runner.actions(50), timer)
     parts = {
         "participant.shape (Python)": (Participant, "shape"),
-        "participant.predictor_goal (Python; inside info)": (Participant, "predictor_goal"),
+        "participant.predictor_goal (Python; mostly in info)": (Participant, "predictor_goal"),
         "predictor step (torch)": (GoalHuman, "step"),
         "mj_step x SUBSTEPS (MuJoCo)": (mujoco, "mj_step"),
         "safety report": (safety.SafetyMonitor, "measure"),
@@ -194,7 +195,7 @@ def breakdown_env(
         }
     both = (
         spent["participant.shape (Python)"]
-        + spent["participant.predictor_goal (Python; inside info)"]
+        + spent["participant.predictor_goal (Python; mostly in info)"]
     )
     return {
         "ms_per_step": ms,

@@ -6,8 +6,12 @@ For each size ``n`` (default 1, 2, 4, 8, 16, 64) the native vector env
 with seeded random actions, interleaved block by block with one single env
 (``gymnasium.make(env_id)``, random actions, reset at episode ends: what ``benchmarks/envs.py``
 times) in the same process, so load from other processes hits both alike. The clock is wall time
-(the shards run in other processes: CPU time of this thread would not see them). Each rate is the
-fastest of ``--repeats`` blocks (the least disturbed); the median is reported next to it.
+(the shards run in other processes: CPU time of this thread would not see them). On a shared
+machine wall time is only meaningful while nobody else computes, so each block also records the
+CPU time the rest of the machine used meanwhile (``/proc/stat`` busy time minus that of this
+process and its workers, as a share of the block's wall time x cores): a rate is the fastest of
+the ``--repeats`` blocks whose other load stayed under ``--max-other-load`` (default 5 %), or of
+all blocks, flagged, if none did; the median is reported next to it.
 
 Printed and written (``--out``):
 
@@ -44,6 +48,61 @@ from machine_info import describe, write_json
 
 ENV_ID = "HRC-Handover-v0"
 TARGET_16 = 1.7
+
+
+_TICK = os.sysconf("SC_CLK_TCK") if hasattr(os, "sysconf") else 100
+
+
+def _busy_ticks() -> int:
+    """CPU ticks the whole machine has been busy (``/proc/stat``: all but idle and iowait)."""
+    with open("/proc/stat") as f:
+        fields = [int(x) for x in f.readline().split()[1:]]
+    return sum(fields) - fields[3] - fields[4]
+
+
+def _own_ticks(pids: list[int]) -> int:
+    """CPU ticks (user + system) of the given processes."""
+    total = 0
+    for pid in pids:
+        try:
+            with open(f"/proc/{pid}/stat") as f:
+                parts = f.read().rsplit(")", 1)[1].split()
+            total += int(parts[11]) + int(parts[12])
+        except (OSError, IndexError, ValueError):
+            pass
+    return total
+
+
+class _Load:
+    """The share of the machine other processes used during a block."""
+
+    def __init__(self, pids: list[int]) -> None:
+        self.pids = pids
+        self.other = 0.0
+
+    def __enter__(self) -> _Load:
+        self.t0, self.busy0, self.own0 = time.perf_counter(), _busy_ticks(), _own_ticks(self.pids)
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        wall = time.perf_counter() - self.t0
+        other = (_busy_ticks() - self.busy0) - (_own_ticks(self.pids) - self.own0)
+        self.other = max(0.0, other / _TICK / (wall * cores()))
+
+
+def _pids(vec: Any = None) -> list[int]:
+    pids = [os.getpid()]
+    for shard in getattr(vec, "_shards", [])[1:]:
+        pids.append(shard._process.pid)
+    return pids
+
+
+def _rate(per_step: list[float], others: list[float], limit: float) -> tuple[float, float, int]:
+    """(fastest, median) steps/s over the blocks whose other load stayed under ``limit`` (all
+    blocks if none did) and how many blocks that was (0: none was undisturbed)."""
+    calm = [t for t, o in zip(per_step, others, strict=True) if o <= limit]
+    pool = calm or per_step
+    return 1 / min(pool), 1 / statistics.median(pool), len(calm)
 
 
 def cores() -> int:
@@ -93,19 +152,26 @@ def _vector_block(vec: Any, steps: int, rng: np.random.Generator) -> float:
     return time.perf_counter() - t0
 
 
-def measure(single: _Single, vec: Any, repeats: int, env_steps: int, seed: int) -> dict[str, Any]:
-    """Alternate single-env and vector blocks; rates of the fastest (and median) blocks."""
+def measure(
+    single: _Single, vec: Any, repeats: int, env_steps: int, seed: int, max_other: float
+) -> dict[str, Any]:
+    """Alternate single-env and vector blocks; rates of the fastest (and median) undisturbed
+    blocks."""
     n = vec.num_envs
     vector_steps = max(10, math.ceil(env_steps / n))
     rng = np.random.default_rng(seed + n)
     _vector_block(vec, 5, rng)  # warm-up
     single.block(50)
-    single_t, vector_t = [], []
+    single_t, vector_t, single_o, vector_o = [], [], [], []
     for _ in range(repeats):
-        single_t.append(single.block(env_steps) / env_steps)
-        vector_t.append(_vector_block(vec, vector_steps, rng) / (vector_steps * n))
-    single_best, single_median = 1 / min(single_t), 1 / statistics.median(single_t)
-    best, median = 1 / min(vector_t), 1 / statistics.median(vector_t)
+        with _Load(_pids()) as load:
+            single_t.append(single.block(env_steps) / env_steps)
+        single_o.append(load.other)
+        with _Load(_pids(vec)) as load:
+            vector_t.append(_vector_block(vec, vector_steps, rng) / (vector_steps * n))
+        vector_o.append(load.other)
+    single_best, single_median, single_calm = _rate(single_t, single_o, max_other)
+    best, median, calm = _rate(vector_t, vector_o, max_other)
     usable = min(vec.workers, cores())
     return {
         "num_envs": n,
@@ -117,6 +183,9 @@ def measure(single: _Single, vec: Any, repeats: int, env_steps: int, seed: int) 
         "ratio_median": median / single_median,
         "efficiency_per_core": best / single_best / usable,
         "vector_steps_per_block": vector_steps,
+        "undisturbed_blocks": [single_calm, calm],
+        "other_load_single": single_o,
+        "other_load_vector": vector_o,
     }
 
 
@@ -189,6 +258,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--env-steps", type=int, default=480, help="env steps per timed block")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--no-in-process", action="store_true", help="skip the workers=1 row")
+    parser.add_argument(
+        "--max-other-load",
+        type=float,
+        default=0.05,
+        help="blocks during which other processes used more of the machine are not counted",
+    )
     parser.add_argument("--no-profile", action="store_true")
     parser.add_argument("--out", default=None)
     args = parser.parse_args(argv)
@@ -212,7 +287,7 @@ def main(argv: list[str] | None = None) -> int:
     rows = []
     header = (
         f"{'sub-envs':>8} {'workers':>7} {'steps/s':>9} {'median':>9} {'single':>8} "
-        f"{'ratio':>7} {'median':>7} {'eff/core':>8}"
+        f"{'ratio':>7} {'median':>7} {'eff/core':>8} {'calm':>5}"
     )
     print(header, flush=True)
 
@@ -221,7 +296,8 @@ def main(argv: list[str] | None = None) -> int:
             f"{row['num_envs']:>8} {row['workers']:>7} {row['env_steps_per_s']:>9.0f} "
             f"{row['env_steps_per_s_median']:>9.0f} {row['single_env_steps_per_s']:>8.0f} "
             f"{row['ratio']:>6.2f}x {row['ratio_median']:>6.2f}x "
-            f"{row['efficiency_per_core']:>8.2f}",
+            f"{row['efficiency_per_core']:>8.2f} "
+            f"{min(row['undisturbed_blocks'])}/{len(row['other_load_vector'])}",
             flush=True,
         )
 
@@ -229,7 +305,7 @@ def main(argv: list[str] | None = None) -> int:
         workers = min(n, cores()) if args.workers is None else min(n, args.workers)
         vec = _vector(args.env, n, workers, args.seed)
         try:
-            row = measure(single, vec, args.repeats, args.env_steps, args.seed)
+            row = measure(single, vec, args.repeats, args.env_steps, args.seed, args.max_other_load)
         finally:
             vec.close()
         rows.append(row)
@@ -238,15 +314,19 @@ def main(argv: list[str] | None = None) -> int:
     if not args.no_in_process:
         vec = _vector(args.env, 16, 1, args.seed)
         try:
-            in_process = measure(single, vec, args.repeats, args.env_steps, args.seed)
+            in_process = measure(
+                single, vec, args.repeats, args.env_steps, args.seed, args.max_other_load
+            )
         finally:
             vec.close()
         print("in-process (workers=1), for comparison:")
         show(in_process)
     print(
         f"ratio: vector env steps/s over one single env's, fastest of {args.repeats} "
-        f"alternating blocks (median: the medians' ratio); eff/core = ratio / min(workers, "
-        f"cores); target: 16 sub-envs >= {TARGET_16}x"
+        f"alternating blocks (median: the medians' ratio) among those during which other "
+        f"processes used <= {100 * args.max_other_load:.0f} % of the machine (calm: how many "
+        f"blocks, fewer of single or vector; 0 = none calm, all counted); eff/core = ratio / "
+        f"min(workers, cores); target: 16 sub-envs >= {TARGET_16}x"
     )
     profile = None
     if not args.no_profile:
@@ -273,6 +353,7 @@ def main(argv: list[str] | None = None) -> int:
             "env_steps_per_block": args.env_steps,
             "seed": args.seed,
             "target_ratio_16": TARGET_16,
+            "max_other_load": args.max_other_load,
         },
         "results": rows,
         "in_process_16": in_process,

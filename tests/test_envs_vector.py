@@ -309,6 +309,12 @@ def test_sharded_vector_env_steps_as_single_envs_with_the_same_seeds():
     assert vec.call("human_heading") is not None
     vec.set_attr("handover_distance", [0.1, 0.2, 0.3])
     assert vec.get_attr("handover_distance") == (0.1, 0.2, 0.3)
+    vec.apply([2, 0], "set", "handover_distance", 0.25)  # across both shards
+    assert vec.apply([0, 1, 2], "get", "handover_distance") == [0.25, 0.2, 0.25]
+    (heading,) = vec.apply([2], "call", "human_heading")
+    assert heading == pytest.approx(singles[2].unwrapped.human_heading(), abs=1e-3)
+    with pytest.raises(InvalidInputError, match="out of range"):
+        vec.apply([3], "get", "handover_distance")
     _, info = vec.reset(seed=0, options={"episode": [1, 2, 3]})
     assert info["task"]["episode"].tolist() == [1, 2, 3]
     vec.close()

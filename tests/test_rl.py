@@ -107,3 +107,18 @@ def test_unknown_algorithm_or_task_names_what_is_shipped():
         SB3Controller.pretrained("ppo", "juggling")
     with pytest.raises(InvalidInputError, match="no stable-baselines3 policy"):
         SB3Controller("/nonexistent/policy.zip")
+
+
+def test_sb3_vec_env_with_workers_reaches_sub_envs_by_index():
+    env = HRCVecEnv(
+        "HRC-Handover-v0", 3, seed=0, episodes="test", episode_count=EPISODES, workers=2
+    )
+    obs = env.reset()
+    assert obs.shape == (3, *env.observation_space.shape)
+    env.set_attr("handover_distance", 0.3, indices=[0, 2])
+    assert env.get_attr("handover_distance") == [0.3, 0.1, 0.3]
+    assert len(env.env_method("human_heading", indices=2)) == 1
+    env.step_async(np.zeros((3, 8), dtype=np.float32))
+    obs, rewards, dones, infos = env.step_wait()
+    assert obs.shape[0] == rewards.shape[0] == dones.shape[0] == len(infos) == 3
+    env.close()

@@ -192,7 +192,8 @@ class HRCVecEnv(_vec_env_base()):  # type: ignore[misc]
 
     Args:
         env_id: the task id. num_envs: sub-envs. seed: base seed (sub-env i gets ``seed + i``).
-        **env_kwargs: for every sub-env (``episodes="train"``, ``human``, ...).
+        **env_kwargs: for every sub-env (``episodes="train"``, ``human``, ...), and the vector
+            env's ``workers=`` (shards stepped in parallel processes).
     """
 
     def __init__(
@@ -248,19 +249,17 @@ class HRCVecEnv(_vec_env_base()):  # type: ignore[misc]
         return list(indices)
 
     def get_attr(self, attr_name: str, indices: Any = None) -> list[Any]:
-        return [getattr(self.venv.envs[i], attr_name) for i in self._indices(indices)]
+        return self.venv.apply(self._indices(indices), "get", attr_name)
 
     def set_attr(self, attr_name: str, value: Any, indices: Any = None) -> None:
-        for i in self._indices(indices):
-            setattr(self.venv.envs[i], attr_name, value)
+        self.venv.apply(self._indices(indices), "set", attr_name, value)
 
     def env_method(
         self, method_name: str, *method_args: Any, indices: Any = None, **method_kwargs: Any
     ) -> list[Any]:
-        return [
-            getattr(self.venv.envs[i], method_name)(*method_args, **method_kwargs)
-            for i in self._indices(indices)
-        ]
+        return self.venv.apply(
+            self._indices(indices), "call", method_name, *method_args, **method_kwargs
+        )
 
     def env_is_wrapped(self, wrapper_class: type, indices: Any = None) -> list[bool]:
         return [False for _ in self._indices(indices)]

@@ -74,6 +74,7 @@ def _serve(conn: Any, env_id: str, num_envs: int, kwargs: dict[str, Any]) -> Non
         "step": vec.step_list,
         "reset": vec.reset_list,
         "call_with": vec.call_with,
+        "apply_with": vec.apply_with,
         "get_attr": vec.get_attr,
         "set_attr": vec.set_attr,
         "render": vec.render,

@@ -494,6 +494,73 @@ class HRCVectorEnv(VectorEnv):
         """:meth:`call` with the arguments as one sequence and one dict (what the workers run)."""
         return self.call(name, *args, **kwargs)
 
+    def apply(
+        self, indices: Sequence[int], op: str, name: str, *args: Any, **kwargs: Any
+    ) -> list[Any]:
+        """``op`` on the sub-envs ``indices`` only (in that order): ``"get"`` attribute ``name``,
+        ``"set"`` it to ``args[0]``, or ``"call"`` the method ``name(*args, **kwargs)``; the
+        results (None for ``"set"``). What stable-baselines3's ``VecEnv`` methods with
+        ``indices=`` need; works with and without workers.
+
+        Raises:
+            InvalidInputError: an index out of range or an unknown ``op``.
+        """
+        if op not in ("get", "set", "call"):
+            raise InvalidInputError(f"op must be 'get', 'set' or 'call', got {op!r}")
+        rows = [int(i) for i in indices]
+        bad = [i for i in rows if not 0 <= i < self.num_envs]
+        if bad:
+            raise InvalidInputError(
+                f"sub-env indices {bad} out of range; valid: 0 .. {self.num_envs - 1}"
+            )
+        if not self._shards:
+            out: list[Any] = []
+            for i in rows:
+                env = self.envs[i]
+                if op == "get":
+                    out.append(getattr(env, name))
+                elif op == "set":
+                    setattr(env, name, args[0])
+                    out.append(None)
+                else:
+                    out.append(getattr(env, name)(*args, **kwargs))
+            return out
+        by_shard: dict[int, list[int]] = {}
+        for i in rows:
+            k = next(k for k, (lo, hi) in enumerate(self._bounds) if lo <= i < hi)
+            by_shard.setdefault(k, []).append(i)
+        for k, members in by_shard.items():
+            if k > 0:
+                lo = self._bounds[k][0]
+                local = [i - lo for i in members]
+                self._remote(k).send("apply_with", local, op, name, args, kwargs)
+        results: dict[int, Any] = {}
+        errors: list[BaseException] = []
+        for k, members in sorted(by_shard.items(), key=lambda kv: kv[0] != 0):
+            try:
+                if k == 0:
+                    values = self._local.apply(members, op, name, *args, **kwargs)
+                else:
+                    values = self._remote(k).receive()
+            except BaseException as exc:  # gather every answer before raising
+                errors.append(exc)
+                continue
+            results.update(zip(members, values, strict=True))
+        if errors:
+            raise errors[0]
+        return [results[i] for i in rows]
+
+    def apply_with(
+        self,
+        indices: Sequence[int],
+        op: str,
+        name: str,
+        args: Sequence[Any],
+        kwargs: dict[str, Any],
+    ) -> list[Any]:
+        """:meth:`apply` with the arguments as one sequence and one dict (what workers run)."""
+        return self.apply(indices, op, name, *args, **kwargs)
+
     def get_attr(self, name: str) -> tuple[Any, ...]:
         """Each sub-env's attribute ``name``."""
         if self._shards:
