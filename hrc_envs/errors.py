@@ -7,7 +7,9 @@ whole family with one ``except``. The subclasses also derive from the matching b
 
 from __future__ import annotations
 
+import difflib
 import math
+from collections.abc import Iterable
 
 __all__ = [
     "DataFormatError",
@@ -15,7 +17,11 @@ __all__ = [
     "InvalidInputError",
     "UnknownNameError",
     "check_number",
+    "closest",
+    "did_you_mean",
 ]
+
+_UNSET = object()
 
 
 class HrcEnvsError(Exception):
@@ -27,7 +33,22 @@ class InvalidInputError(HrcEnvsError, ValueError):
 
 
 class UnknownNameError(HrcEnvsError, KeyError):
-    """A name (layout, body, joint, architecture, ...) is not one of the known names."""
+    """A name (layout, body, joint, architecture, ...) is not one of the known names.
+
+    ``UnknownNameError(kind, name, valid)`` builds the message itself: ``unknown <kind> <name!r>;
+    valid <kind>s: <valid>. Did you mean <closest>?``; ``UnknownNameError(message)`` takes a
+    message written by the caller.
+    """
+
+    def __init__(self, kind: str, name: object = _UNSET, valid: Iterable[str] = ()) -> None:
+        if name is _UNSET:
+            super().__init__(kind)
+            return
+        names = tuple(valid)
+        super().__init__(
+            f"unknown {kind} {name!r}; valid {kind}s: {', '.join(map(repr, names))}."
+            + did_you_mean(name, names)
+        )
 
     def __str__(self) -> str:  # KeyError would otherwise quote the message
         return str(self.args[0]) if self.args else ""
@@ -55,3 +76,19 @@ def check_number(
         and (value >= 0 if at_least else value > 0)
     ):
         raise InvalidInputError(f"{name} must be {what}, got {value!r}")
+
+
+def closest(name: object, valid: Iterable[str], n: int = 1) -> list[str]:
+    """The (up to ``n``) names of ``valid`` closest to ``name``, best first (difflib, cutoff 0.5)."""
+    return difflib.get_close_matches(str(name), list(valid), n=n, cutoff=0.5)
+
+
+def did_you_mean(name: object, valid: Iterable[str], n: int = 1) -> str:
+    """`` Did you mean 'x'?`` (`` Did you mean: 'x', 'y'?`` for ``n > 1``) for the names of
+    ``valid`` closest to ``name``; the empty string if none is close."""
+    close = closest(name, valid, n)
+    if not close:
+        return ""
+    if n == 1:
+        return f" Did you mean {close[0]!r}?"
+    return f" Did you mean: {', '.join(map(repr, close))}?"

@@ -365,13 +365,7 @@ class TrajOptController:
         from hrc_envs.plan.methods import METHODS
 
         if method not in METHODS:
-            import difflib
-
-            close = difflib.get_close_matches(str(method), list(METHODS), n=1)
-            hint = f" Did you mean {close[0]!r}?" if close else ""
-            raise UnknownNameError(
-                f"unknown planning method {method!r}.{hint} Valid: {', '.join(METHODS)}"
-            )
+            raise UnknownNameError("planning method", method, METHODS)
         if handover not in ("thesis", "present"):
             raise UnknownNameError(f"unknown handover {handover!r}; valid: thesis, present")
         ints = (

@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import math
 import os
-import tempfile
 from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import NamedTuple
@@ -36,6 +35,7 @@ import numpy as np
 from hrc_envs.data.mogaze import Recording, gaze_directions
 from hrc_envs.data.quality import infer_layouts
 from hrc_envs.errors import InvalidInputError, UnknownNameError, check_number
+from hrc_envs.files import atomic_write
 from hrc_envs.kinematics.human import STATE_DIM
 from hrc_envs.scene import HUMAN_PREFIX, LAYOUTS, chair_poses, compose_scene
 
@@ -314,11 +314,8 @@ def render_clip(
             f"width and height must be even for H.264 video, got {width}x{height}"
         )
     out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    handle, tmp_name = tempfile.mkstemp(prefix=f".{out.stem}.", suffix=".mp4", dir=out.parent)
-    os.close(handle)
-    tmp = Path(tmp_name)
-    try:
+
+    def write(tmp: Path) -> None:
         writer = imageio.get_writer(
             tmp,
             format="FFMPEG",
@@ -341,7 +338,6 @@ def render_clip(
                     Path(snapshot).parent.mkdir(parents=True, exist_ok=True)
                     save_png(image, snapshot)
                 writer.append_data(image)
-        os.replace(tmp, out)
-    finally:
-        tmp.unlink(missing_ok=True)
+
+    atomic_write(out, write)
     return Clip(out, index, float(fps), int(width), int(height))

@@ -13,7 +13,6 @@ joint ``j`` with parent ``p``: ``p_j = R_p · offset_j + p_p``, ``R_j = R_p · R
 
 from __future__ import annotations
 
-import difflib
 import math
 from collections.abc import Sequence
 from typing import Any, NamedTuple
@@ -22,7 +21,7 @@ import numpy as np
 import torch
 
 from hrc_envs.conventions import HUMAN_STATE_DIM
-from hrc_envs.errors import InvalidInputError, UnknownNameError
+from hrc_envs.errors import InvalidInputError, UnknownNameError, closest, did_you_mean
 from hrc_envs.kinematics.rotations import euler_xyz_to_matrix
 
 __all__ = [
@@ -188,10 +187,9 @@ def joint_index(name: str) -> int:
     try:
         return JOINT_NAMES.index(name)
     except ValueError:
-        close = difflib.get_close_matches(str(name), JOINT_NAMES, n=3)
-        hint = f" Did you mean: {', '.join(repr(c) for c in close)}?" if close else ""
         raise UnknownNameError(
-            f"{name!r} is not a MoGaze joint.{hint} Valid joints: {', '.join(JOINT_NAMES)}"
+            f"{name!r} is not a MoGaze joint.{did_you_mean(name, JOINT_NAMES, 3)} "
+            f"Valid joints: {', '.join(JOINT_NAMES)}"
         ) from None
 
 
@@ -285,7 +283,7 @@ def offsets_from_fixed(
     if strict and unknown:
         hints = []
         for name in unknown:
-            close = difflib.get_close_matches(name, list(component), n=1)
+            close = closest(name, component)
             hints.append(f"{name!r}" + (f" (did you mean {close[0]!r}?)" if close else ""))
         raise InvalidInputError(
             f"keys_fixed holds unknown keys {', '.join(hints)}; valid keys are "

@@ -271,13 +271,7 @@ METHODS: dict[str, Method] = {
 def get_method(name: str) -> Method:
     """The method ``name``, or an error listing the valid names."""
     if name not in METHODS:
-        import difflib
-
-        close = difflib.get_close_matches(str(name), list(METHODS), n=1)
-        hint = f" Did you mean {close[0]!r}?" if close else ""
-        raise UnknownNameError(
-            f"unknown planning method {name!r}.{hint} Valid: {', '.join(METHODS)}"
-        )
+        raise UnknownNameError("planning method", name, METHODS)
     return METHODS[name]
 
 

@@ -13,14 +13,13 @@ never leaves a truncated checkpoint behind.
 from __future__ import annotations
 
 import os
-import tempfile
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import torch
 
 from hrc_envs.errors import DataFormatError, InvalidInputError
+from hrc_envs.files import atomic_write
 from hrc_envs.predict.base import MotionPredictor
 from hrc_envs.predict.config import PredictorConfig
 
@@ -34,27 +33,6 @@ __all__ = [
 
 CHECKPOINT_FORMAT = "hrc_envs.predictor"
 CHECKPOINT_VERSION = 1
-
-
-def atomic_write(path: str | os.PathLike[str], write: Callable[[Path], None]) -> Path:
-    """Call ``write(tmp)`` on a temporary file next to ``path``, then move it onto ``path``.
-
-    The temporary file is removed if ``write`` fails; ``path`` is either untouched or complete.
-    """
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.close(fd)
-    tmp = Path(tmp_name)
-    try:
-        write(tmp)
-        with open(tmp, "rb+") as f:
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-    return path
 
 
 def save_checkpoint(

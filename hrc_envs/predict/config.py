@@ -6,15 +6,14 @@ A checkpoint stores this configuration next to the weights, so a model is rebuil
 
 from __future__ import annotations
 
-import difflib
 import math
 from dataclasses import asdict, dataclass, fields
 from typing import Any
 
 from hrc_envs.conventions import FPS
-from hrc_envs.errors import InvalidInputError, UnknownNameError
+from hrc_envs.errors import InvalidInputError, UnknownNameError, did_you_mean
 
-__all__ = ["ARCHITECTURES", "PredictorConfig", "did_you_mean"]
+__all__ = ["ARCHITECTURES", "PredictorConfig"]
 
 ARCHITECTURES: tuple[str, ...] = ("zerovel", "basic", "residual", "pvred", "goal_pvred")
 """Names accepted by :func:`hrc_envs.predict.build_predictor` (thesis 3.4 and 6.4.1):
@@ -27,12 +26,6 @@ ARCHITECTURES: tuple[str, ...] = ("zerovel", "basic", "residual", "pvred", "goal
 
 Every recurrent model is controllable (thesis chapter 4): controls are added at the placement
 ``PredictorConfig.controls`` (see :data:`hrc_envs.predict.PLACEMENTS`)."""
-
-
-def did_you_mean(name: str, valid: tuple[str, ...] | list[str]) -> str:
-    """`` Did you mean 'x'?`` for the closest of ``valid`` (empty string if none is close)."""
-    close = difflib.get_close_matches(str(name), list(valid), n=1, cutoff=0.5)
-    return f" Did you mean {close[0]!r}?" if close else ""
 
 
 def _check_int(value: Any, name: str, minimum: int) -> None:
@@ -97,10 +90,7 @@ class PredictorConfig:
         from hrc_envs.predict.controls import PLACEMENTS  # import here: controls imports config
 
         if self.arch not in ARCHITECTURES:
-            raise UnknownNameError(
-                f"unknown predictor architecture {self.arch!r}; valid: {', '.join(ARCHITECTURES)}."
-                + did_you_mean(self.arch, ARCHITECTURES)
-            )
+            raise UnknownNameError("predictor architecture", self.arch, ARCHITECTURES)
         _check_int(self.hidden, "hidden", 1)
         _check_int(self.layers, "layers", 1)
         _check_fraction(self.dropout, "dropout")
@@ -111,10 +101,7 @@ class PredictorConfig:
         elif self.arch == "zerovel":
             raise InvalidInputError("arch 'zerovel' takes no controls (controls must be None)")
         if self.controls is not None and self.controls not in PLACEMENTS:
-            raise UnknownNameError(
-                f"unknown control placement {self.controls!r}; valid: {', '.join(PLACEMENTS)}."
-                + did_you_mean(self.controls, tuple(PLACEMENTS))
-            )
+            raise UnknownNameError("control placement", self.controls, PLACEMENTS)
         if self.controls_dim is not None:
             _check_int(self.controls_dim, "controls_dim", 1)
         goal = self.goal

@@ -43,10 +43,9 @@ from typing import Any
 import torch
 
 from hrc_envs.conventions import FPS
-from hrc_envs.errors import InvalidInputError, UnknownNameError
+from hrc_envs.errors import InvalidInputError, UnknownNameError, did_you_mean
 from hrc_envs.predict.base import MotionPredictor
 from hrc_envs.predict.checkpoint import load_checkpoint, read_checkpoint, save_checkpoint
-from hrc_envs.predict.config import did_you_mean
 
 __all__ = [
     "PRETRAINED",

@@ -5,10 +5,10 @@ from __future__ import annotations
 from dataclasses import fields, replace
 from typing import Any
 
-from hrc_envs.errors import InvalidInputError, UnknownNameError
+from hrc_envs.errors import InvalidInputError, UnknownNameError, did_you_mean
 from hrc_envs.predict.base import MotionPredictor
 from hrc_envs.predict.basic import BasicGRU
-from hrc_envs.predict.config import ARCHITECTURES, PredictorConfig, did_you_mean
+from hrc_envs.predict.config import ARCHITECTURES, PredictorConfig
 from hrc_envs.predict.pvred import PVRED
 from hrc_envs.predict.residual import ResidualGRU
 from hrc_envs.predict.zerovel import ZeroVelocity
@@ -59,10 +59,7 @@ def build_predictor(arch: str | PredictorConfig = "pvred", **config: Any) -> Mot
         cfg = replace(arch, **config) if config else arch
     elif isinstance(arch, str):
         if arch not in _CLASSES:
-            raise UnknownNameError(
-                f"unknown predictor architecture {arch!r}; valid: {', '.join(ARCHITECTURES)}."
-                + did_you_mean(arch, ARCHITECTURES)
-            )
+            raise UnknownNameError("predictor architecture", arch, ARCHITECTURES)
         cfg = PredictorConfig(arch=arch, **config)
     else:
         raise InvalidInputError(

@@ -33,9 +33,8 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any, NamedTuple
 
-from hrc_envs.errors import InvalidInputError, UnknownNameError
+from hrc_envs.errors import InvalidInputError, UnknownNameError, did_you_mean
 from hrc_envs.predict.checkpoint import atomic_write
-from hrc_envs.predict.config import did_you_mean
 
 __all__ = [
     "GRIDS",

@@ -19,7 +19,6 @@ Conventions
 
 from __future__ import annotations
 
-import difflib
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
@@ -432,20 +431,11 @@ def _chair(name: str, material: str, rgba: tuple[float, float, float, float]) ->
     return Furniture(name, pose, (seat, back, *legs), (seat_surface,), material, rgba)
 
 
-def _unknown(kind: str, name: object, valid: tuple[str, ...]) -> UnknownNameError:
-    """An :class:`UnknownNameError` naming the valid choices (and the closest one)."""
-    hint = difflib.get_close_matches(str(name), valid, n=1)
-    did_you_mean = f" Did you mean {hint[0]!r}?" if hint else ""
-    return UnknownNameError(
-        f"unknown {kind} {name!r}; valid {kind}s: {', '.join(map(repr, valid))}.{did_you_mean}"
-    )
-
-
 def check_layout(layout: str) -> str:
     """Return ``layout`` if it is a known chair layout, else raise :class:`UnknownNameError`."""
     if isinstance(layout, str) and layout in _LAYOUT_TABLE:
         return layout
-    raise _unknown("chair layout", layout, LAYOUTS)
+    raise UnknownNameError("chair layout", layout, LAYOUTS)
 
 
 @dataclass(frozen=True)
@@ -482,7 +472,7 @@ class Kitchen:
         """Return ``layout`` if known, else raise :class:`UnknownNameError` listing valid ones."""
         if isinstance(layout, str) and layout in self.layouts:
             return layout
-        raise _unknown("chair layout", layout, tuple(self.layouts))
+        raise UnknownNameError("chair layout", layout, tuple(self.layouts))
 
     def chair_poses(self, layout: str = "apart") -> dict[str, Pose2D]:
         """``{chair name: Pose2D(x, y, yaw)}`` of the chairs' seat centres in ``layout``."""
@@ -505,7 +495,7 @@ class Kitchen:
         """The support surface called ``name``."""
         found = {s.name: s for s in self.surfaces(layout)}
         if name not in found:
-            raise _unknown("surface", name, tuple(found))
+            raise UnknownNameError("surface", name, tuple(found))
         return found[name]
 
     def item(self, name: str) -> Item:
@@ -513,7 +503,7 @@ class Kitchen:
         for it in self.items:
             if it.name == name:
                 return it
-        raise _unknown("item", name, tuple(i.name for i in self.items))
+        raise UnknownNameError("item", name, tuple(i.name for i in self.items))
 
 
 def _build() -> Kitchen:

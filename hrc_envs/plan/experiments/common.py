@@ -14,7 +14,8 @@ import numpy as np
 
 from hrc_envs.conventions import FPS
 from hrc_envs.eval.metrics import ldlj, neg_mean_squared_jerk, sparc, travel_distance
-from hrc_envs.plan.experiments.resume import atomic_write_text, merge_rows, tmp_path
+from hrc_envs.files import atomic_write, atomic_write_text
+from hrc_envs.plan.experiments.resume import merge_rows
 from hrc_envs.plan.methods import MethodConfig
 from hrc_envs.plan.success import SuccessCriteria
 from hrc_envs.plan.tasks import TaskConfig
@@ -239,12 +240,7 @@ def write_results(
 
         matplotlib.use("Agg")
         paths["plot"] = out / f"{result.name}.png"
-        tmp = tmp_path(paths["plot"])
-        try:
-            result.plot(result, tmp)
-            tmp.replace(paths["plot"])
-        finally:
-            tmp.unlink(missing_ok=True)
+        atomic_write(paths["plot"], lambda tmp: result.plot(result, tmp))
     return paths
 
 

@@ -14,7 +14,6 @@ import datetime as _dt
 import hashlib
 import json
 import math
-import os
 import re
 import subprocess
 from collections.abc import Iterable, Mapping, Sequence
@@ -24,10 +23,10 @@ from typing import Any
 import numpy as np
 
 from hrc_envs.errors import InvalidInputError
+from hrc_envs.files import atomic_write_text
 
 __all__ = [
     "NOTES_HEADING",
-    "atomic_write_text",
     "check_settings",
     "code_state",
     "committed_in",
@@ -39,7 +38,6 @@ __all__ = [
     "now",
     "read_rows",
     "save_run",
-    "tmp_path",
 ]
 
 NOTES_HEADING = "## Notes (added after the run)"
@@ -51,24 +49,6 @@ _INT = re.compile(r"^[+-]?\d+$")
 def now() -> str:
     """The current UTC time, ISO 8601 to the second."""
     return _dt.datetime.now(_dt.timezone.utc).replace(microsecond=0).isoformat()
-
-
-def tmp_path(path: Path) -> Path:
-    """A sibling of ``path`` to write first (same suffix, so matplotlib keeps the format)."""
-    return path.with_name(f".{path.stem}.tmp{os.getpid()}{path.suffix}")
-
-
-def atomic_write_text(path: Path, text: str) -> None:
-    """Write ``text`` to a temporary sibling, then rename it onto ``path`` (never half-written)."""
-    tmp = tmp_path(path)
-    try:
-        with tmp.open("w", newline="") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
 
 
 def _parse(value: str) -> Any:
