@@ -121,7 +121,7 @@ def test_every_shipped_list_is_of_the_current_version_and_placement():
         for split, seed, count in episode_lists.SHIPPED_LISTS:
             path = episode_lists._shipped_file(task, split, seed, DEFAULT_HORIZON)
             shipped = json.loads(path.read_text())
-            assert shipped["list_version"] == episode_lists.LIST_VERSION, path
+            assert shipped["list_version"] == episode_lists.list_version(task), path
             assert shipped["placement"] == repr(PARTICIPANT_PLACEMENT), path
             assert len(shipped["episodes"]) == count, path
             assert shipped["played"] == count + len(shipped["rejected"]), path

@@ -50,7 +50,20 @@ from hrc_envs.errors import InvalidInputError, UnknownNameError
 __all__ = ["LIST_VERSION", "Certificate", "certified_episodes"]
 
 LIST_VERSION = 2
-"""Version of the certified lists (part of the cache key)."""
+"""Version of the certified lists (part of the cache key); a task in :data:`TASK_LIST_VERSIONS`
+has its own (bump that one when a change acts on that task only)."""
+
+TASK_LIST_VERSIONS: dict[str, int] = {"avoidance": 3}
+"""Per-task versions: avoidance 3, the participant routes behind a moving Pepper's sweep
+(:attr:`~hrc_envs.envs.participant.ParticipantSettings.sweep`; it acts on a recorded way only,
+so the handover and pick-handover lists, played with a Pepper that stands during the pick, stay
+as they were)."""
+
+
+def list_version(task: str) -> int:
+    """The list version of ``task`` (its own, else :data:`LIST_VERSION`)."""
+    return TASK_LIST_VERSIONS.get(task, LIST_VERSION)
+
 
 _BATCH = 16
 
@@ -98,7 +111,7 @@ def _cache_file(task: str, split: str, seed: int, horizon: int, directory: str) 
     from hrc_envs.data.synthetic.cache import cache_root
 
     digest = _data_fingerprint(directory)
-    name = f"{task}-{split}-seed{seed}-h{horizon}-{digest}-v{LIST_VERSION}.pkl"
+    name = f"{task}-{split}-seed{seed}-h{horizon}-{digest}-v{list_version(task)}.pkl"
     return cache_root() / "episode_lists" / name
 
 
@@ -156,7 +169,7 @@ def _shipped_state(
     if not path.is_file():
         return None
     shipped = json.loads(path.read_text())
-    if shipped["list_version"] != LIST_VERSION or shipped["placement"] != repr(
+    if shipped["list_version"] != list_version(task) or shipped["placement"] != repr(
         PARTICIPANT_PLACEMENT
     ):
         return None
@@ -231,7 +244,7 @@ def ship_list(task: str, split: str, seed: int, count: int, horizon: int = 160) 
         "split": split,
         "seed": seed,
         "horizon": horizon,
-        "list_version": LIST_VERSION,
+        "list_version": list_version(task),
         "placement": repr(PARTICIPANT_PLACEMENT),
         "data": Path(directory).name,
         "played": last + 1,

@@ -18,7 +18,12 @@ it is good at, the body's motion, and puts three layers around it:
    contact can only happen when Pepper drives into the human. On its recorded way it trusts the
    way (the recorded participant walked closer to the furniture than the grid's clearance);
    when a *moving* Pepper blocks it and the way round is more than
-   :attr:`ParticipantSettings.detour` longer, it waits for Pepper to pass.
+   :attr:`ParticipantSettings.detour` longer, it waits for Pepper to pass. On its recorded way
+   a moving Pepper blocks where it will be over the next :attr:`ParticipantSettings.sweep`
+   seconds too, so the human goes behind a crossing Pepper (not across its front, where it was
+   herded along and left on the far side of Pepper's goal: 28 % / 25 % of the val avoidance
+   candidates of list seeds 0 / 1 rejected before, 21 % / 18 % after), and it waits only for a
+   Pepper that will have cleared its way.
 3. **Body**: the predictor (stepped with the navigation's next waypoint as its goal) gives the
    posture (all joint angles and the pelvis height); it is re-encoded from the human's actual
    last second every :attr:`ParticipantSettings.reencode_every` steps, so it never runs far
@@ -92,6 +97,13 @@ class ParticipantSettings:
             blocks, the human waits for Pepper to pass instead (people give way to a robot
             crossing their path rather than walk a long way round); around a standing Pepper
             it walks.
+        sweep: (on a recorded way: avoidance, the pick of pick-handover) a moving Pepper
+            blocks not only where it stands but where it will be over the next ``sweep``
+            seconds at its current velocity, so the human routes behind it, not across its
+            front (where it would be pushed along and end up on Pepper's far side), and waits
+            for it only while it is passing: when Pepper will still be in the way at the end of
+            its sweep (slowing into a stop on the way), the human walks round at once
+            (0: off; only where Pepper stands).
     """
 
     walk_speed: float = 1.0
@@ -106,6 +118,7 @@ class ParticipantSettings:
     reach_time: float = 0.5
     reencode_every: int = 10
     detour: float = 1.0
+    sweep: float = 1.5
 
 
 class Intent(NamedTuple):
@@ -315,14 +328,17 @@ class FloorRoutes:
         self, base: np.ndarray, target: np.ndarray, robot: np.ndarray | None, radius: float
     ) -> list[int] | None:
         """The grid cells of the shortest way from ``base``'s cell to ``target``'s (Dijkstra;
-        with ``robot``, the cells within ``radius`` of it closed), or None without a way."""
+        with ``robot`` (a point [2] or points [k, 2]), the cells within ``radius`` of it
+        closed), or None without a way."""
         from scipy.sparse import diags
         from scipy.sparse.csgraph import dijkstra
 
         start, goal = self._cell(base), self._cell(target)
         graph = self.graph
         if robot is not None:
-            gap = np.hypot(*(self.centres.reshape(-1, 2) - robot).T)
+            points = np.asarray(robot, dtype=float).reshape(-1, 2)
+            centres = self.centres.reshape(-1, 2)
+            gap = np.min(np.linalg.norm(centres[:, None] - points[None], axis=-1), axis=1)
             open_cells = (gap >= radius - 0.05).astype(float)
             open_cells[start] = open_cells[goal] = 1.0
             keep = diags(open_cells)
@@ -356,24 +372,31 @@ class FloorRoutes:
         ahead: float = 0.5,
         detour: float = math.inf,
         on_way: bool = False,
+        passing: bool = True,
     ) -> np.ndarray:
         """Where to head for from ``base`` on the way to ``target``: the target itself when the
         line is free (of the furniture, and of the disc of ``radius`` around ``robot``), else
         the point ``ahead`` (m) along the grid's shortest way around them (around the furniture
         only when Pepper closes every way); ``base`` itself (wait) when the way around Pepper
-        is more than ``detour`` (m, in grid steps) longer than the way Pepper blocks.
-        ``on_way``: ``base`` is on the recorded way and ``target`` further along it, so the
+        is more than ``detour`` (m, in grid steps) longer than the way Pepper blocks and
+        ``passing`` (Pepper will clear the way). ``robot`` may be points ``[k, 2]`` (Pepper's
+        sweep: where it is and will be), each with the disc of ``radius``. ``on_way``: ``base`` is on the recorded way and ``target`` further along it, so the
         line is free of the furniture (the recorded participant walked it, if closer to the
         furniture than the grid's clearance)."""
-        blocked = robot is not None and segment_distance(robot[None], base, target) < radius
+        points = None if robot is None else np.asarray(robot, dtype=float).reshape(-1, 2)
+        blocked = points is not None and segment_distance(points, base, target) < radius
         if not blocked and (on_way or self.clear_line(base, target)):
             return target
-        route = self._route(base, target, robot if blocked else None, radius)
+        route = self._route(base, target, points if blocked else None, radius)
         if blocked:
             direct = self._route(base, target, None, radius)
+            if route is None and points is not None and len(points) > 1:
+                route = self._route(base, target, points[:1], radius)  # round where it is
             if route is None:
                 route = direct
-            elif direct is not None and len(route) > len(direct) + detour / self.spacing:
+            elif (
+                passing and direct is not None and len(route) > len(direct) + detour / self.spacing
+            ):
                 return base  # around Pepper is a long way: wait for it to pass
         if route is None:
             return target
@@ -476,6 +499,20 @@ class Participant:
             for j in range(max(1, k - 8), k + 1)
         )
 
+    def _sweep(self, intent: Intent) -> np.ndarray | None:
+        """Where a moving Pepper is and will be over :attr:`ParticipantSettings.sweep` s at
+        its current velocity (points ``[7, 2]``, world frame), for a human on a recorded way;
+        None otherwise (or with ``sweep`` 0)."""
+        if intent.path is None or self.settings.sweep <= 0.0:
+            return None
+        assert self.world is not None
+        state = self.world.robot_state()
+        forward, lateral = self.world.robot_velocity()[:2]
+        c, s = math.cos(float(state[2])), math.sin(float(state[2]))
+        velocity = np.array([c * forward - s * lateral, s * forward + c * lateral])
+        times = np.linspace(0.0, self.settings.sweep, 7)[:, None]
+        return state[:2].astype(float)[None] + times * velocity[None]
+
     def _plan_step(self) -> tuple[np.ndarray, float, np.ndarray]:
         """(next base xy, next heading, the predictor's goal [6]) for the coming step."""
         assert self.world is not None and self.intent is not None
@@ -490,13 +527,19 @@ class Participant:
             remaining = float(np.hypot(*to_goal))
             nearby = float(np.hypot(*(robot - self.base))) < 1.5
             passing = float(np.hypot(*world.robot_velocity()[:2])) > 0.1
+            radius = s.keep_clear + 0.1
+            sweep = self._sweep(intent) if passing else None
+            clears = True  # Pepper will be out of the way at the end of its sweep
+            if sweep is not None:
+                clears = segment_distance(sweep[-1:], self.base, carrot) >= radius
             waypoint = self.routes.waypoint(
                 self.base,
                 carrot,
-                robot if nearby else None,
-                s.keep_clear + 0.1,
+                (robot if sweep is None else sweep) if nearby else None,
+                radius,
                 detour=s.detour if passing else math.inf,
                 on_way=self._on_way(intent),
+                passing=clears,
             )
             delta = waypoint - self.base
             dist = float(np.hypot(*delta))
@@ -512,7 +555,10 @@ class Participant:
                     if ahead > 0.0:
                         push = (1.0 - max(gap, 0.0) / s.avoid_radius) * ahead
                         side = np.array([-unit[1], unit[0]])
-                        if side @ direction < 0.0:
+                        if sweep is not None:  # behind a moving Pepper
+                            if side @ (sweep[-1] - sweep[0]) > 0.0:
+                                side = -side
+                        elif side @ direction < 0.0:
                             side = -side
                         direction = direction + 1.5 * push * (unit + side)
                         direction /= max(float(np.hypot(*direction)), 1e-9)
