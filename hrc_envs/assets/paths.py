@@ -24,10 +24,6 @@ def mjcf_dir() -> Path:
     )
 
 
-def _model_path(folder: str, name: str) -> Path:
-    return mjcf_dir() / folder / name
-
-
 KITCHEN_XML = "kitchen/kitchen.xml"
 PEPPER_XML = "pepper/pepper.xml"
 HUMAN_XML = "human/human.xml"

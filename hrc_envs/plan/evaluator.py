@@ -430,9 +430,3 @@ class ConstraintEvaluator:
                 if grad is not None:
                     dense[block.start + i] = grad.numpy()
         return dense
-
-    def invalidate(self) -> None:
-        """Forget the cached pass and fixed human (after changing the problem in place)."""
-        self._pass = None
-        self._fixed_human = None
-        self._robot_frames = None

@@ -197,11 +197,6 @@ class HumanModel:
             basis[2, offset : offset + 3] = torch.stack([-c[1], c[0], torch.zeros_like(c[0])])
         return basis
 
-    @property
-    def n_controls(self) -> int:
-        """Number of human decision variables, ``T·C``."""
-        return self.horizon * self.controls_dim
-
     def _goal(self, batch: int) -> Tensor | None:
         return None if self.goal is None else self.goal.expand(batch, GOAL_DIM)
 

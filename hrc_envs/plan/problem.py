@@ -235,15 +235,6 @@ class Problem:
         """Number of constraint rows."""
         return sum(c.rows(self.horizon) for c in self.constraints)
 
-    def free_agents(self) -> frozenset[str]:
-        """The agents whose controls are decision variables."""
-        free = set()
-        if self.optimize_human:
-            free.add("human")
-        if self.optimize_robot:
-            free.add("robot")
-        return frozenset(free)
-
     def split(self, x: np.ndarray) -> tuple[np.ndarray | None, np.ndarray | None]:
         """``(x^H [T, C_H] or None, x^R [T, 7] or None)`` views of a decision vector."""
         x = self._check_x(x)

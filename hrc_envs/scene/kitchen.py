@@ -459,11 +459,6 @@ class Kitchen:
     capture_area: tuple[tuple[float, float], tuple[float, float]] = field(default=CAPTURE_AREA)
 
     @property
-    def layout_names(self) -> tuple[str, ...]:
-        """The layout names in order."""
-        return tuple(self.layouts)
-
-    @property
     def fixed(self) -> tuple[Furniture, ...]:
         """Furniture that never moves: the table and the shelves."""
         return (self.table, *self.shelves)
