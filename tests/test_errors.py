@@ -46,3 +46,19 @@ def test_atomic_write_leaves_the_target_untouched_and_no_temporary_file_on_failu
         atomic_write(target, fail)
     assert target.read_bytes() == b"a,b\r\n1,2\r\n"
     assert sorted(p.name for p in target.parent.iterdir()) == ["table.csv"]
+
+
+def test_one_predictor_spec_grammar_serves_the_cli_and_the_controller():
+    from hrc_envs.errors import InvalidInputError
+    from hrc_envs.predict import ZeroVelocity
+    from hrc_envs.predict.spec import load_predictor
+
+    model, what = load_predictor("zerovel")
+    assert isinstance(model, ZeroVelocity) and what == "zerovel (no weights)"
+    assert load_predictor(model)[0] is model
+    untrained, what = load_predictor("untrained-basic", seed=3)
+    assert untrained.arch == "basic" and "torch seed 3" in what
+    with pytest.raises(InvalidInputError, match=r"neither an architecture.*Did you mean 'pvred'"):
+        load_predictor("pvrd")
+    with pytest.raises(UnknownNameError, match="valid: zerovel, basic"):
+        load_predictor("untrained-nope")

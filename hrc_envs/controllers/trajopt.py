@@ -569,13 +569,11 @@ class TrajOptController:
     def _get_predictor(self) -> MotionPredictor:
         if self._predictor is None:
             from hrc_envs.plan.human_model import planning_predictor
+            from hrc_envs.predict.spec import load_predictor
 
             spec = self._predictor_spec
-            if spec is None or isinstance(spec, str):
-                from hrc_envs.predict import load_pretrained
-
-                spec = load_pretrained(spec or "pvred")
-            self._predictor = planning_predictor(spec)
+            model, _ = load_predictor("pvred" if spec is None else spec, self.seed)
+            self._predictor = planning_predictor(model)
         return self._predictor
 
     def _predictor_controls_dim(self) -> int:

@@ -30,7 +30,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from hrc_envs.errors import InvalidInputError, UnknownNameError
+from hrc_envs.errors import InvalidInputError
 
 __all__ = ["add_plan_commands", "plan_command", "resolve_predictor", "run_settings"]
 
@@ -46,35 +46,11 @@ _DEFAULT_OUT = Path("baselines/results/plan")
 
 
 def resolve_predictor(spec: str, seed: int = 0) -> tuple[Any, str]:
-    """A predictor from a CLI word and a description of what was loaded.
+    """A predictor from a CLI word and a description of what was loaded
+    (:func:`hrc_envs.predict.spec.load_predictor`'s grammar)."""
+    from hrc_envs.predict.spec import load_predictor
 
-    ``zerovel``; an architecture name (shipped weights); ``untrained-<arch>``; or a checkpoint path.
-    """
-    import torch
-
-    from hrc_envs.predict import ARCHITECTURES, build_predictor, load_checkpoint
-
-    if spec == "zerovel":
-        return build_predictor("zerovel"), "zerovel (no weights)"
-    if spec.startswith("untrained-"):
-        arch = spec.removeprefix("untrained-")
-        if arch not in ARCHITECTURES:
-            raise UnknownNameError(
-                f"unknown architecture {arch!r} in {spec!r}; valid: {', '.join(ARCHITECTURES)}"
-            )
-        torch.manual_seed(seed)
-        return build_predictor(arch), f"{arch}, UNTRAINED (default size, torch seed {seed})"
-    if spec in ARCHITECTURES:
-        from hrc_envs.predict import load_pretrained
-
-        return load_pretrained(spec), f"{spec} (shipped weights)"
-    path = Path(spec)
-    if path.is_file():
-        return load_checkpoint(path), f"checkpoint {path}"
-    raise InvalidInputError(
-        f"--predictor {spec!r} is neither an architecture ({', '.join(ARCHITECTURES)}), "
-        "'untrained-<arch>' nor an existing checkpoint file"
-    )
+    return load_predictor(spec, seed)
 
 
 def _episodes(args: argparse.Namespace, task: str) -> list[Any]:
