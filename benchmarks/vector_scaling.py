@@ -18,6 +18,10 @@ Printed and written (``--out``):
 - per size: ``env_steps_per_s`` (sub-envs x vector steps / s), ``ratio`` (over the single env's
   rate measured alternately with it), ``efficiency_per_core`` (ratio / cores the shards can use,
   ``min(workers, cores)``), medians;
+- per size also ``cpu_bound_ratio``: n x the single env's CPU seconds per step over the CPU
+  seconds per vector step of the busiest process (this one or a worker, from ``/proc``): what the
+  shards would give at most on free cores (blind to time spent waiting), a cross-check of the
+  wall-time ratio, and the only figure left when the machine was never calm;
 - ``in_process_16``: the same 16 sub-envs with ``workers=1`` (everything on one core, the
   vector env before shards), for comparison;
 - ``profile``: where one in-process vector step of 16 sub-envs spends its wall time, split into
@@ -163,13 +167,26 @@ def measure(
     _vector_block(vec, 5, rng)  # warm-up
     single.block(50)
     single_t, vector_t, single_o, vector_o = [], [], [], []
+    single_cpu = 0.0
+    process_cpu = np.zeros(len(_pids(vec)))  # this process, then each worker (s)
     for _ in range(repeats):
+        c0 = _own_ticks(_pids())
         with _Load(_pids()) as load:
             single_t.append(single.block(env_steps) / env_steps)
         single_o.append(load.other)
+        single_cpu += (_own_ticks(_pids()) - c0) / _TICK
+        c0s = [_own_ticks([pid]) for pid in _pids(vec)]
         with _Load(_pids(vec)) as load:
             vector_t.append(_vector_block(vec, vector_steps, rng) / (vector_steps * n))
         vector_o.append(load.other)
+        process_cpu += [
+            (_own_ticks([pid]) - c) / _TICK for pid, c in zip(_pids(vec), c0s, strict=True)
+        ]
+    # CPU seconds per env step of the single env, and per vector step of each process: on free
+    # cores a vector step takes at least its busiest process's CPU time (an upper bound on the
+    # speed-up, blind to waiting; a cross-check when the machine was never calm)
+    single_cpu_step = single_cpu / (repeats * env_steps)
+    busiest = float(process_cpu.max()) / (repeats * vector_steps)
     single_best, single_median, single_calm = _rate(single_t, single_o, max_other)
     best, median, calm = _rate(vector_t, vector_o, max_other)
     usable = min(vec.workers, cores())
@@ -184,6 +201,11 @@ def measure(
         "efficiency_per_core": best / single_best / usable,
         "vector_steps_per_block": vector_steps,
         "undisturbed_blocks": [single_calm, calm],
+        "cpu_ms_per_single_env_step": 1e3 * single_cpu_step,
+        "cpu_ms_per_vector_step_by_process": (
+            1e3 * process_cpu / (repeats * vector_steps)
+        ).tolist(),
+        "cpu_bound_ratio": n * single_cpu_step / busiest if busiest > 0 else float("nan"),
         "other_load_single": single_o,
         "other_load_vector": vector_o,
     }
@@ -287,7 +309,7 @@ def main(argv: list[str] | None = None) -> int:
     rows = []
     header = (
         f"{'sub-envs':>8} {'workers':>7} {'steps/s':>9} {'median':>9} {'single':>8} "
-        f"{'ratio':>7} {'median':>7} {'eff/core':>8} {'calm':>5}"
+        f"{'ratio':>7} {'median':>7} {'eff/core':>8} {'calm':>5} {'cpu bound':>9}"
     )
     print(header, flush=True)
 
@@ -297,7 +319,8 @@ def main(argv: list[str] | None = None) -> int:
             f"{row['env_steps_per_s_median']:>9.0f} {row['single_env_steps_per_s']:>8.0f} "
             f"{row['ratio']:>6.2f}x {row['ratio_median']:>6.2f}x "
             f"{row['efficiency_per_core']:>8.2f} "
-            f"{min(row['undisturbed_blocks'])}/{len(row['other_load_vector'])}",
+            f"{min(row['undisturbed_blocks'])}/{len(row['other_load_vector'])} "
+            f"{row['cpu_bound_ratio']:>8.2f}x",
             flush=True,
         )
 
@@ -326,7 +349,9 @@ def main(argv: list[str] | None = None) -> int:
         f"alternating blocks (median: the medians' ratio) among those during which other "
         f"processes used <= {100 * args.max_other_load:.0f} % of the machine (calm: how many "
         f"blocks, fewer of single or vector; 0 = none calm, all counted); eff/core = ratio / "
-        f"min(workers, cores); target: 16 sub-envs >= {TARGET_16}x"
+        f"min(workers, cores); cpu bound: n x the single env's CPU time per step over the busiest "
+        f"process's CPU time per vector step (what free cores would allow at most); target: "
+        f"16 sub-envs >= {TARGET_16}x"
     )
     profile = None
     if not args.no_profile:

@@ -263,8 +263,8 @@ def _same(a, b) -> bool:
         return repr(a) == repr(b)
 
 
-def test_batched_infos_are_what_inserting_each_sub_env_info_in_turn_gives():
-    n = 3
+@pytest.mark.parametrize("n", [1, 3])
+def test_batched_infos_are_what_inserting_each_sub_env_info_in_turn_gives(n):
     vec = HRCVectorEnv(
         "HRC-Handover-v0", n, episode_count=EPISODES, autoreset_mode="SameStep", horizon=12
     )
@@ -278,9 +278,10 @@ def test_batched_infos_are_what_inserting_each_sub_env_info_in_turn_gives():
 
     _, infos = vec.reset_list(seed=3)
     assert _same(vec._batch_infos(infos), one_by_one(infos))
-    _, infos = vec.reset_list(options={"reset_mask": np.array([False, True, False])})
-    assert infos[0] is None and infos[2] is None
-    assert _same(vec._batch_infos(infos), one_by_one(infos))
+    if n == 3:
+        _, infos = vec.reset_list(options={"reset_mask": np.array([False, True, False])})
+        assert infos[0] is None and infos[2] is None
+        assert _same(vec._batch_infos(infos), one_by_one(infos))
     rng = np.random.default_rng(4)
     finals = 0
     for _ in range(30):
@@ -289,7 +290,7 @@ def test_batched_infos_are_what_inserting_each_sub_env_info_in_turn_gives():
         assert _same(vec._batch_infos(infos), one_by_one(infos))
     assert finals >= n  # the final_obs / final_info entries were covered
     # values that do not fit a typed array (a None after floats, a shape change) are boxed
-    mixed = [{"a": 1.5, "b": np.zeros(2)}, {"a": None, "b": np.zeros(3)}, None]
+    mixed = [{"a": 1.5, "b": np.zeros(2)}, {"a": None, "b": np.zeros(3)}, None][:n]
     assert _same(vec._batch_infos(mixed), one_by_one(mixed))
     vec.close()
 

@@ -69,6 +69,26 @@ _SCALARS = (int, float, bool)
 """Python scalar types a batched info keeps in a typed array (as gymnasium's vector envs)."""
 
 
+def _batch_one(info: dict[str, Any]) -> dict[str, Any]:
+    """:meth:`HRCVectorEnv._batch_infos` of one sub-env (nothing to box: one value per key)."""
+    out: dict[str, Any] = {}
+    for key, value in info.items():
+        if key == "final_obs":
+            array: Any = np.empty(1, dtype=object)
+            array[0] = value
+        elif isinstance(value, dict):
+            array = _batch_one(value)
+        elif type(value) in _SCALARS or isinstance(value, np.number):
+            array = np.array([value], dtype=type(value))
+        elif isinstance(value, np.ndarray):
+            array = value[None].copy()
+        else:
+            array = np.empty(1, dtype=object)
+            array[0] = value
+        out[key], out[f"_{key}"] = array, np.ones(1, dtype=np.bool_)
+    return out
+
+
 def _env_class(env_id: str) -> type[HRCEnv]:
     if env_id not in ENV_IDS:
         raise UnknownNameError(f"unknown env id {env_id!r}; valid: {', '.join(ENV_IDS)}")
@@ -647,16 +667,23 @@ class HRCVectorEnv(VectorEnv):
         sub-env's info in turn with :meth:`_add_info` (gymnasium's way), at a fraction of the
         cost (it was an eighth of a 16-env vector step)."""
         n = self.num_envs
+        if n == 1:
+            return _batch_one(infos[0]) if infos[0] is not None else {}
         present = [i for i, info in enumerate(infos) if info is not None]
         keys: dict[str, None] = {}
         for i in present:
             keys.update(dict.fromkeys(infos[i]))  # type: ignore[arg-type]
         out: dict[str, Any] = {}
+        everyone = len(present) == n
         for key in keys:
             rows = [i for i in present if key in infos[i]]  # type: ignore[operator]
             values = [infos[i][key] for i in rows]  # type: ignore[index]
-            mask = np.zeros(n, dtype=np.bool_)
-            mask[rows] = True
+            full = everyone and len(rows) == n
+            if full:
+                mask = np.ones(n, dtype=np.bool_)
+            else:
+                mask = np.zeros(n, dtype=np.bool_)
+                mask[rows] = True
             first = values[0]
             if isinstance(first, dict) and key != "final_obs":
                 sub: list[dict[str, Any] | None] = [None] * n
@@ -692,8 +719,12 @@ class HRCVectorEnv(VectorEnv):
                         array[rows[j]] = typed[j]
                 for j in range(start, len(values)):
                     array[rows[j]] = values[j]
-            elif shape and len(rows) == n:
-                array = np.stack(values).astype(dtype, copy=False)
+            elif full:
+                array = (
+                    np.stack(values).astype(dtype, copy=False)
+                    if shape
+                    else np.array(values, dtype=dtype)
+                )
             else:
                 array = np.zeros((n, *shape), dtype=dtype)
                 if shape:
