@@ -165,7 +165,7 @@ def test_random_action_soak_has_no_exception_nan_or_memory_growth(cls):
 
 
 @pytest.mark.parametrize("cls", ENVS)
-def test_bad_actions_raise_clear_errors_and_the_env_stays_usable(cls):
+def test_bad_actions_raise_clear_errors_out_of_range_ones_are_clipped_and_counted(cls):
     env, reference = make(cls), make(cls)
     env.reset(seed=5)
     reference.reset(seed=5)
@@ -173,7 +173,7 @@ def test_bad_actions_raise_clear_errors_and_the_env_stays_usable(cls):
         (np.zeros(7), r"a \(8,\) array in \[-1, 1\].*got shape \(7,\)"),
         (np.zeros((2, 8)), r"got shape \(2, 8\)"),
         (np.array([np.nan, 0, 0, 0, 0, 0, 0, 0]), "NaN/inf at index"),
-        (np.array([0, 1.5, 0, 0, 0, 0, 0, 0]), r"out of range at index \[1\].*\[-1, 1\]"),
+        (np.array([0, np.inf, 0, 0, 0, 0, 0, 0]), r"NaN/inf at index \[1\]"),
         ("forward", r"\(8,\) array in \[-1, 1\]"),
     ):
         with pytest.raises(InvalidInputError, match=message):
@@ -182,7 +182,12 @@ def test_bad_actions_raise_clear_errors_and_the_env_stays_usable(cls):
     a = env.step(action)
     b = reference.step(action)
     assert np.array_equal(a[0], b[0]) and a[1] == b[1]
-    env.step(np.full(8, 1.0 + 1e-7))  # within the tolerance: clipped
+    assert a[4]["action_clipped"] == 0
+    # out of range: clipped to [-1, 1] (as MuJoCo's envs do) and counted; the same step
+    a = env.step(np.array([0.0, 1.5, -3.0, 0, 0, 0, 0, 1.0 + 1e-7]))
+    b = reference.step(np.array([0.0, 1.0, -1.0, 0, 0, 0, 0, 1.0]))
+    assert np.array_equal(a[0], b[0]) and a[1] == b[1]
+    assert a[4]["action_clipped"] == 2 and b[4]["action_clipped"] == 0  # 1e-7 is not counted
 
 
 def test_bad_constructor_arguments_name_what_is_valid():

@@ -99,6 +99,7 @@ def test_bad_inputs_are_clear_errors_and_the_env_stays_usable():
         env.step({"robot": np.zeros(8)})
     with pytest.raises(InvalidInputError, match=r"shape \(3,\)"):
         env.step({"robot": np.zeros(8), "human": np.zeros(4)})
-    with pytest.raises(InvalidInputError, match="out of range"):
-        env.step({"robot": np.zeros(8), "human": np.full(3, 2.0)})
+    with pytest.raises(InvalidInputError, match="NaN/inf"):
+        env.step({"robot": np.zeros(8), "human": np.full(3, np.nan)})
+    env.step({"robot": np.zeros(8), "human": np.full(3, 2.0)})  # out of range: clipped
     env.step({"robot": np.zeros(8), "human": np.zeros(3)})

@@ -210,7 +210,7 @@ def test_reset_takes_one_episode_index_per_sub_env():
     assert info["task"]["episode"].tolist() == [3, 7]
 
 
-def test_bad_actions_raise_and_leave_every_sub_env_unchanged():
+def test_bad_actions_raise_and_leave_every_sub_env_unchanged_wide_ones_are_clipped():
     vec = HRCVectorEnv("HRC-Handover-v0", 2, episode_count=EPISODES)
     obs, _ = vec.reset(seed=0)
     bad = np.zeros((2, 8))
@@ -222,6 +222,10 @@ def test_bad_actions_raise_and_leave_every_sub_env_unchanged():
     assert [env._t for env in vec.envs] == [0, 0]
     good, *_ = vec.step(np.zeros((2, 8)))
     assert good.shape == obs.shape
+    wide = np.zeros((2, 8))
+    wide[1, :2] = 4.0  # one row out of range: clipped and counted in that sub-env only
+    _, _, _, _, info = vec.step(wide)
+    assert info["action_clipped"].tolist() == [0, 2]
 
 
 def test_step_before_reset_and_bad_arguments_are_errors():

@@ -134,8 +134,8 @@ def test_an_error_in_an_async_worker_is_raised_not_a_hang():
     vec = gymnasium.make_vec("HRC-Handover-v0", num_envs=2, vectorization_mode="async", **SHORT)
     try:
         vec.reset(seed=0)
-        bad = np.full(vec.action_space.shape, 5.0, np.float32)  # outside [-1, 1]
-        with pytest.raises(Exception, match="action"):
+        bad = np.full(vec.action_space.shape, np.nan, np.float32)
+        with pytest.raises(Exception, match="NaN/inf"):
             vec.step(bad)
     finally:
         vec.close(terminate=True)

@@ -84,7 +84,8 @@ ACTION_SCALE = np.array([0.55, 1.0, *([ARM_ACTION_SCALE] * 5)])
 rate 1 rad/s (its limit), the five arm joint velocities :data:`ARM_ACTION_SCALE` rad/s; the
 eighth entry (the hand) is a switch. Every controller converts with this."""
 ACTION_TOLERANCE = 1e-6
-"""Actions within this of [-1, 1] are clipped; further out is an error."""
+"""Entries within this of [-1, 1] are clipped silently; entries further out are clipped too
+(as MuJoCo's own environments do) and counted in ``info["action_clipped"]``."""
 _MAX_WORLDS = 24
 """Worlds (one per chair layout x participant) an env keeps. The default training list has 18
 combinations; a world is about 3.8 MiB resident (measured), so 24 keeps every reset of that list
@@ -332,6 +333,8 @@ class HRCEnv(gym.Env[np.ndarray | dict[str, np.ndarray], np.ndarray]):
         self.episode: Episode | None = None
         self.episode_index: int | None = None
         self._t = 0
+        self._action_clipped = 0
+        """Entries of the last action that lay beyond [-1, 1] (``info["action_clipped"]``)."""
         self._renderer = WorldRenderer(self.width, self.height)
         self._goal_override: np.ndarray | None = None
         self._forecast: np.ndarray | None = None
@@ -446,9 +449,13 @@ class HRCEnv(gym.Env[np.ndarray | dict[str, np.ndarray], np.ndarray]):
         Space); the env is not changed.
 
         Raises:
-            InvalidInputError: wrong shape, NaN/inf, or a value beyond [-1, 1] by more than
-                :data:`ACTION_TOLERANCE`.
+            InvalidInputError: wrong shape or NaN/inf (an out-of-range finite value is clipped).
         """
+        return self._checked_action(action)[0]
+
+    def _checked_action(self, action: Any) -> tuple[np.ndarray, int]:
+        """The clipped action and how many of its entries lay beyond [-1, 1] (by more than
+        :data:`ACTION_TOLERANCE`)."""
         valid = (
             f"a ({ACTION_DIM},) array in [-1, 1]: forward speed, yaw rate, the five right-arm joint "
             f"velocities ({', '.join(ARM_JOINTS)}), hand (>= 0 closed/hold, < 0 open)"
@@ -460,18 +467,14 @@ class HRCEnv(gym.Env[np.ndarray | dict[str, np.ndarray], np.ndarray]):
         if a.shape != (ACTION_DIM,):
             raise InvalidInputError(f"action must be {valid}; got shape {a.shape}")
         largest = float(np.abs(a).max())
+        clipped = 0
         if not largest <= 1.0:  # NaN compares False
             if not math.isfinite(largest):
                 bad = np.flatnonzero(~np.isfinite(a)).tolist()
                 raise InvalidInputError(f"action has NaN/inf at index {bad}; it must be {valid}")
-            if largest > 1.0 + ACTION_TOLERANCE:
-                bad = np.flatnonzero(np.abs(a) > 1.0 + ACTION_TOLERANCE).tolist()
-                raise InvalidInputError(
-                    f"action out of range at index {bad} ({a[bad].tolist()}); the valid range is "
-                    f"[-1, 1] per element (scaled by Pepper's limits)"
-                )
+            clipped = int(np.count_nonzero(np.abs(a) > 1.0 + ACTION_TOLERANCE))
             np.clip(a, -1.0, 1.0, out=a)
-        return a
+        return a, clipped
 
     def set_human_controls(self, controls: Any) -> None:
         """Give the ``optimized`` human its controls ``u [k, C]`` for the next k steps.
@@ -547,6 +550,7 @@ class HRCEnv(gym.Env[np.ndarray | dict[str, np.ndarray], np.ndarray]):
         world = self._world_for(episode)
         self.world = world
         self._t = 0
+        self._action_clipped = 0
         self._goal_step = -1
         self._goal_override = None
         obj, holder, position, picks = self.task.object_setup(episode)
@@ -584,7 +588,7 @@ class HRCEnv(gym.Env[np.ndarray | dict[str, np.ndarray], np.ndarray]):
         """One 0.05 s control step; see the task's manual for the action, rewards and ends."""
         if self.world is None or self.episode is None:
             raise HrcEnvsError(f"{type(self).__name__}: call reset() before step()")
-        a = self.check_action(action)
+        a, self._action_clipped = self._checked_action(action)
         world = self.world
         goal = self.next_human_goal()
         frame = check_state(self._human.step(goal), f"the {self.human_name!r} human")
@@ -722,6 +726,7 @@ class HRCEnv(gym.Env[np.ndarray | dict[str, np.ndarray], np.ndarray]):
             f"reward_{name}": float(terms.get(name, 0.0)) for name in self.REWARD_TERMS
         }
         info["is_success"] = bool(success)
+        info["action_clipped"] = self._action_clipped
         info["failure"] = failure
         info["failure_contacts"] = self.task.failure_contacts(failure, report)
         info["contact_by"] = None if report is None else self.task.contact_by(report)

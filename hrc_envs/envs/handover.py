@@ -56,8 +56,9 @@ class HandoverEnv(HRCEnv):
     7    hand: >= 0 closed (hold), < 0 open     -
     ===  =====================================  =======================
 
-    A wrong shape, NaN/inf or a value outside [-1, 1] (beyond 1e-6) raises
-    :class:`~hrc_envs.errors.InvalidInputError`; the environment's state is not changed.
+    Values outside [-1, 1] are clipped to it, as in MuJoCo's own environments, and counted in
+    ``info["action_clipped"]`` (entries beyond it by more than 1e-6). A wrong shape or NaN/inf
+    raises :class:`~hrc_envs.errors.InvalidInputError`; the environment's state is not changed.
 
     ## Observation Space
 
@@ -125,6 +126,7 @@ class HandoverEnv(HRCEnv):
 
     ``reward_<term>``, ``is_success``, ``failure``, ``failure_contacts`` (the bodies that made a
     collision or contact failure, ``"robot body-other body"``), ``safety`` (SafetyReport),
+    ``action_clipped`` (entries of the action that were clipped to [-1, 1]),
     ``object_holder``, ``palm_distance`` (m), ``facing`` (bool), ``task`` (the planner's structured state: human
     history [20, 66] so far, robot state and velocity, goals, layout, SDF-ready ``footprints``,
     episode index, ``dt``, ``human_controls_dim`` C: with ``human="optimized"`` the planner gives

@@ -286,11 +286,7 @@ class HRCParallelEnv(ParallelEnv):
             )
         if not np.all(np.isfinite(u)):
             raise InvalidInputError("the human's action has NaN/inf values")
-        if np.any(np.abs(u) > 1.0 + 1e-6):
-            raise InvalidInputError(
-                f"the human's action is out of range ({float(np.abs(u).max())}); valid: [-1, 1]"
-            )
-        return np.clip(u, -1.0, 1.0)
+        return np.clip(u, -1.0, 1.0)  # out of range: clipped, as the robot's action
 
     def _human_frame(self) -> tuple[np.ndarray, float, float, np.ndarray]:
         world = self.env.world

@@ -49,7 +49,7 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space, concatenate, create_empty_array
 
-from hrc_envs.envs.base import ACTION_DIM, ACTION_TOLERANCE, HRCEnv
+from hrc_envs.envs.base import ACTION_DIM, HRCEnv
 from hrc_envs.envs.humans import HUMAN_CONTROLLERS, GoalHumanBatch, resolve_predictor
 from hrc_envs.envs.registration import ENV_IDS, MAX_EPISODE_STEPS
 from hrc_envs.envs.shards import ShardProcess
@@ -619,8 +619,8 @@ class HRCVectorEnv(VectorEnv):
     # ------------------------------------------------------------------ internals
 
     def _check_actions(self, actions: Any) -> np.ndarray:
-        """``actions`` as a float64 ``(num_envs, 8)`` array, clipped to [-1, 1] within the
-        single env's tolerance; every row is checked before any sub-env moves."""
+        """``actions`` as a float64 ``(num_envs, 8)`` array: shape and finiteness checked for
+        every row before any sub-env moves; out-of-range values are clipped by the sub-envs."""
         valid = f"a ({self.num_envs}, {ACTION_DIM}) array in [-1, 1] (one row per sub-env)"
         try:
             a = np.array(actions, dtype=np.float64)
@@ -635,16 +635,7 @@ class HRCVectorEnv(VectorEnv):
             raise InvalidInputError(
                 f"sub-env {i}: action has NaN/inf at index {bad}; actions must be {valid}"
             )
-        outside = np.abs(a) > 1.0 + ACTION_TOLERANCE
-        if outside.any():
-            i = int(np.flatnonzero(outside.any(axis=1))[0])
-            bad = np.flatnonzero(outside[i]).tolist()
-            raise InvalidInputError(
-                f"sub-env {i}: action out of range at index {bad} ({a[i, bad].tolist()}); the "
-                "valid range is [-1, 1] per element (scaled by Pepper's limits)"
-            )
-        np.clip(a, -1.0, 1.0, out=a)
-        return a
+        return a  # (each sub-env clips its row and counts it in its info["action_clipped"])
 
     def _reset_one(
         self, i: int, seed: int | None, options: dict[str, Any] | None
