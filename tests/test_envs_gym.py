@@ -31,6 +31,8 @@ from hrc_envs.envs import (
     PickHandoverEnv,
     register_envs,
 )
+from hrc_envs.envs.registration import ENV_TASKS
+from hrc_envs.envs.rendering import has_display
 from hrc_envs.errors import HrcEnvsError, InvalidInputError, UnknownNameError
 from hrc_envs.kinematics.pepper import PepperKinematics
 
@@ -63,8 +65,20 @@ def test_gymnasium_and_sb3_env_checkers_pass(cls, obs_mode):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         warnings.filterwarnings("ignore", message=f".*{INF_BOUNDS}")
-        check_env(make(cls, obs_mode=obs_mode), skip_render_check=True)
+        check_env(make(cls, obs_mode=obs_mode), skip_render_check=True)  # (no spec: see below)
         sb3_check_env(make(cls, obs_mode=obs_mode), warn=True)
+
+
+@pytest.mark.parametrize("env_id", sorted(ENV_TASKS))
+def test_gymnasiums_checker_passes_out_of_the_box_with_its_render_checks(env_id):
+    """As a user calls it on a headless machine: every advertised render mode works (``human``
+    is advertised only where a display is set)."""
+    env = gym.make(env_id, episode_count=2)
+    assert ("human" in env.unwrapped.metadata["render_modes"]) == has_display()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        warnings.filterwarnings("ignore", message=f".*{INF_BOUNDS}")
+        check_env(env.unwrapped)
 
 
 @pytest.mark.parametrize("cls", ENVS)

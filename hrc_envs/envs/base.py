@@ -47,7 +47,7 @@ from hrc_envs.envs.observations import (
     ObstacleField,
     layout_of,
 )
-from hrc_envs.envs.rendering import WorldRenderer, has_display
+from hrc_envs.envs.rendering import WorldRenderer, has_display, render_modes
 from hrc_envs.envs.safety import SafetyReport, SSMParameters
 from hrc_envs.envs.tasks.base import CONTACT_SPEED, Task, human_heading
 from hrc_envs.envs.world import CONTROL_DT, World, _offsets_key, compiled_scene
@@ -122,7 +122,7 @@ class HRCEnv(gym.Env[np.ndarray | dict[str, np.ndarray], np.ndarray]):
             the first reset).
     """
 
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array", "human"], "render_fps": 20}
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": render_modes(), "render_fps": 20}
     TASK_CLASS: ClassVar[type[Task]]
     """The task this env class drives (:mod:`hrc_envs.envs.tasks`)."""
     TASK: ClassVar[str]
@@ -211,15 +211,15 @@ class HRCEnv(gym.Env[np.ndarray | dict[str, np.ndarray], np.ndarray]):
             raise InvalidInputError(
                 f"obs_mode must be one of {', '.join(self.OBS_MODES)}, got {obs_mode!r}"
             )
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise InvalidInputError(
-                f"render_mode must be None or one of {', '.join(self.metadata['render_modes'])}, "
-                f"got {render_mode!r}"
-            )
         if render_mode == "human" and not has_display():
             raise HrcEnvsError(
                 "render_mode='human' opens MuJoCo's viewer, which needs a display, and none is set "
                 "(DISPLAY / WAYLAND_DISPLAY); use render_mode='rgb_array' to render headless"
+            )
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise InvalidInputError(
+                f"render_mode must be None or one of {', '.join(self.metadata['render_modes'])}, "
+                f"got {render_mode!r}"
             )
         if camera not in _camera_names():
             raise UnknownNameError(

@@ -31,6 +31,7 @@ from hrc_envs.envs.handover import HandoverEnv
 from hrc_envs.envs.humans import OptimizedHuman
 from hrc_envs.envs.observations import HUMAN_KEYPOINTS, ObsField, layout_of, to_frame, turn
 from hrc_envs.envs.pick_handover import PickHandoverEnv
+from hrc_envs.envs.rendering import render_modes
 from hrc_envs.errors import InvalidInputError, UnknownNameError, check_number
 from hrc_envs.kinematics.human import STATE_DIM
 
@@ -116,7 +117,7 @@ class HRCParallelEnv(ParallelEnv):
 
     metadata: ClassVar[dict[str, Any]] = {
         "name": "hrc_v0",
-        "render_modes": ["rgb_array", "human"],
+        "render_modes": render_modes(),
         "render_fps": 20,
         "is_parallelizable": True,
     }

@@ -29,6 +29,7 @@ __all__ = [
     "WorldRenderer",
     "has_display",
     "plan_ghosts",
+    "render_modes",
 ]
 
 HUMAN_GHOST_RGBA = (0.25, 0.55, 1.0, 0.3)
@@ -214,6 +215,13 @@ def plan_ghosts(
 def has_display() -> bool:
     """Whether a display is set (``DISPLAY`` or ``WAYLAND_DISPLAY``)."""
     return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
+
+def render_modes() -> list[str]:
+    """The render modes that work here (an env's ``metadata["render_modes"]``): ``rgb_array``
+    always, ``human`` (MuJoCo's viewer) where a display is set, so that Gymnasium's and
+    PettingZoo's checkers pass on a headless machine."""
+    return ["rgb_array", "human"] if has_display() else ["rgb_array"]
 
 
 class WorldRenderer:
