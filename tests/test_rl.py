@@ -122,3 +122,61 @@ def test_sb3_vec_env_with_workers_reaches_sub_envs_by_index():
     obs, rewards, dones, infos = env.step_wait()
     assert obs.shape[0] == rewards.shape[0] == dones.shape[0] == len(infos) == 3
     env.close()
+
+
+def test_a_training_run_killed_midway_resumes_from_its_last_checkpoint(tmp_path):
+    """Kill the run after its second checkpoint, resume it: the steps, the evaluations and the
+    training log go on from the checkpoint, nothing before it is lost or repeated."""
+    import csv
+    import json
+    import signal
+    import subprocess
+    import sys
+    import time
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    out = tmp_path / "run"
+    command = [
+        sys.executable,
+        "baselines/rl/train.py",
+        "--env",
+        "HRC-Handover-v0",
+        "--steps",
+        "2048",
+        "--n-envs",
+        "2",
+        "--n-steps",
+        "64",
+        "--batch-size",
+        "64",
+        "--eval-every",
+        "512",
+        "--eval-episodes",
+        "1",
+        "--checkpoint-every",
+        "256",
+        "--out",
+        str(out),
+    ]
+    run = subprocess.Popen(command, cwd=root, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    marker = out / "checkpoints" / "ppo_handover_512.json"
+    deadline = time.monotonic() + 300
+    while not marker.is_file() and run.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.2)
+    run.send_signal(signal.SIGKILL)
+    run.wait()
+    assert marker.is_file(), run.stderr.read().decode()[-2000:]
+    assert not (out / "ppo_handover.json").exists()  # it did not finish
+    done = subprocess.run([*command, "--resume"], cwd=root, capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert "resuming ppo_handover from its checkpoint" in done.stdout
+    meta = json.loads((out / "ppo_handover.json").read_text())
+    assert meta["steps"] >= 2048
+    evals = [int(float(r["timesteps"])) for r in csv.DictReader((out / "eval.csv").open())]
+    assert evals[0] == 0 and evals == sorted(set(evals)) and evals[-1] >= 2048
+    assert {512, 1024, 1536, 2048} <= set(evals)
+    steps = [
+        int(float(r["time/total_timesteps"])) for r in csv.DictReader((out / "progress.csv").open())
+    ]
+    assert steps == sorted(set(steps)) and steps[0] <= 256 and steps[-1] >= 2048

@@ -10,11 +10,16 @@
   episodes of the certified ``--eval-split`` list (default ``val``, the validation participant:
   the learning curve and every setting are read on it; the held-out ``test`` list is for the
   comparison only), success rate and mean return to ``eval.csv``.
-- Checkpoints (policy + normalisation statistics) every ``--checkpoint-every`` steps, SB3's
-  logger to CSV (``progress.csv``; TensorBoard as well when ``tensorboard`` is installed), the
-  learning curve as ``curve.png``, the final policy as ``<algo>_<task>.zip`` +
-  ``<algo>_<task>_obsnorm.npz`` + ``.json``; ``--ship`` copies those into
-  ``hrc_envs/controllers/policies/`` (what ``SB3Controller.pretrained`` loads).
+- Checkpoints every ``--checkpoint-every`` steps (policy, normalisation statistics and SB3's
+  whole ``VecNormalize`` state, SAC's replay buffer, the wall time); a run that was stopped
+  continues with the same command plus ``--resume`` from its last checkpoint (evaluations and
+  the training log up to it are kept; its training episodes are drawn from ``seed + steps``).
+- SB3's logger to CSV (``progress.csv``; TensorBoard as well when ``tensorboard`` is
+  installed), the learning curve as ``curve.png``, the final policy as ``<algo>_<task>.zip`` +
+  ``<algo>_<task>_obsnorm.npz`` + ``.json`` in ``--out`` (evaluate it with
+  ``hrc-envs rollout --controller ppo --policy OUT/ppo_<task>.zip``); ``--ship`` (maintainers,
+  in a source checkout) copies those into ``hrc_envs/controllers/policies/`` (what
+  ``SB3Controller.pretrained`` loads).
 """
 
 from __future__ import annotations
@@ -31,7 +36,7 @@ from typing import Any
 import numpy as np
 
 import hrc_envs  # noqa: F401
-from hrc_envs.controllers.sb3 import POLICY_DIR, HRCVecEnv, ObsNormalizer
+from hrc_envs.controllers.sb3 import POLICY_DIR, HRCVecEnv, ObsNormalizer, _algo_class
 from hrc_envs.envs.registration import ENV_IDS, ENV_TASKS
 from hrc_envs.envs.vector import HRCVectorEnv
 from hrc_envs.episodes import SPLITS
@@ -130,6 +135,51 @@ def plot_curve(out: Path, title: str, split: str = "val") -> None:
     plt.close(fig)
 
 
+def latest_checkpoint(out: Path, name: str) -> tuple[int, Path, float] | None:
+    """(steps, path prefix, wall seconds) of the last complete checkpoint in ``out``."""
+    found = []
+    for marker in (out / "checkpoints").glob(f"{name}_*.json"):
+        info = json.loads(marker.read_text())
+        prefix = marker.with_suffix("")
+        if (
+            Path(str(prefix) + ".zip").is_file()
+            and Path(str(prefix) + "_vecnormalize.pkl").is_file()
+        ):
+            found.append((int(info["timesteps"]), prefix, float(info["wall_s"])))
+    return max(found, key=lambda c: c[0]) if found else None
+
+
+def keep_progress_until(out: Path, steps: int | None) -> None:
+    """Keep SB3's training log across resumes (its CSV logger starts ``progress.csv`` anew).
+
+    ``steps`` given (a resume starts): the rows of ``progress.csv`` up to ``steps`` join
+    ``progress_earlier.csv``. ``steps=None`` (the resumed run ended): ``progress.csv`` becomes
+    the earlier rows followed by this run's."""
+    earlier_file, current_file = out / "progress_earlier.csv", out / "progress.csv"
+
+    def rows(path: Path) -> list[dict[str, str]]:
+        return list(csv.DictReader(path.open())) if path.is_file() else []
+
+    def step(row: dict[str, str]) -> float:
+        return float(row.get("time/total_timesteps") or "nan")
+
+    earlier, current = rows(earlier_file), rows(current_file)
+    last = max((step(r) for r in earlier), default=-1.0)
+    if steps is not None:
+        merged = earlier + [r for r in current if last < step(r) <= steps]
+        target = earlier_file
+    else:
+        merged = earlier + [r for r in current if step(r) > last]
+        target = current_file
+    if not merged:
+        return
+    fields = list(dict.fromkeys(k for r in merged for k in r))
+    with target.open("w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=fields)
+        writer.writeheader()
+        writer.writerows(merged)
+
+
 def main(argv: list[str] | None = None) -> dict[str, Any]:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     p.add_argument("--algo", choices=("ppo", "sac"), default="ppo")
@@ -159,6 +209,11 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     )
     p.add_argument("--checkpoint-every", type=int, default=50_000)
     p.add_argument("--ship", action="store_true", help="copy the final policy into the package")
+    p.add_argument(
+        "--resume",
+        action="store_true",
+        help="continue the run in --out from its last checkpoint (same arguments otherwise)",
+    )
     args = p.parse_args(argv)
     if args.env not in ENV_IDS:
         raise UnknownNameError(f"unknown env {args.env!r}; valid: {', '.join(ENV_IDS)}")
@@ -178,12 +233,26 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     task = TASKS[args.env]
     name = f"{args.algo}_{task}"
 
-    train_env = HRCVecEnv(args.env, args.n_envs, seed=args.seed, episodes="train")
-    venv = VecNormalize(VecMonitor(train_env), norm_obs=True, norm_reward=False, gamma=0.99)
+    checkpoint = latest_checkpoint(out, name) if args.resume else None
+    if args.resume and checkpoint is None:
+        raise InvalidInputError(f"--resume: no checkpoint of {name} in {out / 'checkpoints'}")
+    resumed_at = 0 if checkpoint is None else checkpoint[0]
+    # a resumed run draws its training episodes from a seed moved on by the steps done
+    train_env = HRCVecEnv(args.env, args.n_envs, seed=args.seed + resumed_at, episodes="train")
     eval_env = HRCVectorEnv(
         args.env, args.eval_episodes, episodes=args.eval_split, episode_count=args.eval_episodes
     )
-    model = build_model(args.algo, venv, args.seed, net, out, args)
+    if checkpoint is None:
+        venv = VecNormalize(VecMonitor(train_env), norm_obs=True, norm_reward=False, gamma=0.99)
+        model = build_model(args.algo, venv, args.seed, net, out, args)
+    else:
+        prefix = checkpoint[1]
+        venv = VecNormalize.load(str(prefix) + "_vecnormalize.pkl", VecMonitor(train_env))
+        model = _algo_class(args.algo).load(str(prefix) + ".zip", env=venv, device="cpu")
+        if args.algo == "sac":
+            model.load_replay_buffer(str(prefix) + "_replay.pkl")
+        keep_progress_until(out, resumed_at)
+        print(f"resuming {name} from its checkpoint at {resumed_at} steps", flush=True)
     formats = ["csv"]
     try:
         import tensorboard  # noqa: F401
@@ -193,11 +262,23 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         pass
     model.set_logger(configure(str(out), formats))
 
+    history: list[dict[str, float]] = []
+    if checkpoint is not None:  # the evaluations up to the checkpoint, as they were
+        history = [
+            {k: float(v) for k, v in row.items()}
+            for row in csv.DictReader((out / "eval.csv").open())
+            if int(float(row["timesteps"])) <= resumed_at
+        ]
+        for row in history:
+            row["timesteps"] = int(row["timesteps"])
     eval_file = (out / "eval.csv").open("w", newline="")
     writer = csv.writer(eval_file)
     writer.writerow(["timesteps", "success_rate", "mean_return", "wall_s"])
-    start = time.perf_counter()
-    history: list[dict[str, float]] = []
+    for row in history:
+        writer.writerow([row["timesteps"], row["success_rate"], row["mean_return"], row["wall_s"]])
+    eval_file.flush()
+    # wall time goes on from the checkpoint's
+    start = time.perf_counter() - (0.0 if checkpoint is None else checkpoint[2])
 
     def run_eval(steps: int) -> None:
         result = evaluate_policy(model, ObsNormalizer.from_vec_normalize(venv), eval_env)
@@ -215,11 +296,23 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         model.save(str(prefix) + ".zip")
         ObsNormalizer.from_vec_normalize(venv).save(str(prefix) + "_obsnorm.npz")
 
+    def save_checkpoint(t: int) -> None:
+        """The policy, the full normalisation state (SAC: the replay buffer too) and the wall
+        time, then a marker written last: a checkpoint without its marker is not used."""
+        prefix = out / "checkpoints" / f"{name}_{t}"
+        prefix.parent.mkdir(exist_ok=True)
+        save(prefix)
+        venv.save(str(prefix) + "_vecnormalize.pkl")
+        if args.algo == "sac":
+            model.save_replay_buffer(str(prefix) + "_replay.pkl")
+        marker = {"timesteps": t, "wall_s": time.perf_counter() - start}
+        Path(str(prefix) + ".json").write_text(json.dumps(marker) + "\n")
+
     class Periodic(BaseCallback):
         def __init__(self) -> None:
             super().__init__()
-            self.next_eval = args.eval_every
-            self.next_ckpt = args.checkpoint_every
+            self.next_eval = (resumed_at // args.eval_every + 1) * args.eval_every
+            self.next_ckpt = (resumed_at // args.checkpoint_every + 1) * args.checkpoint_every
 
         def _on_step(self) -> bool:
             t = self.num_timesteps
@@ -227,13 +320,20 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
                 run_eval(t)
                 self.next_eval += args.eval_every
             if t >= self.next_ckpt:
-                (out / "checkpoints").mkdir(exist_ok=True)
-                save(out / "checkpoints" / f"{name}_{t}")
+                save_checkpoint(t)
                 self.next_ckpt += args.checkpoint_every
             return True
 
-    run_eval(0)
-    model.learn(total_timesteps=args.steps, callback=Periodic(), progress_bar=False)
+    if checkpoint is None:
+        run_eval(0)
+    model.learn(
+        total_timesteps=max(args.steps - model.num_timesteps, 0),
+        callback=Periodic(),
+        progress_bar=False,
+        reset_num_timesteps=checkpoint is None,
+    )
+    if checkpoint is not None:
+        keep_progress_until(out, None)  # the earlier part of the training log, then this one
     if not history or history[-1]["timesteps"] != model.num_timesteps:
         run_eval(model.num_timesteps)
     eval_file.close()
