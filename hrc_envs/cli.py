@@ -46,7 +46,8 @@ def _controller_options(controller: str, pairs: list[str]) -> dict[str, object]:
             options[key] = ast.literal_eval(text)
         except (ValueError, SyntaxError):
             options[key] = text
-    check_controller_options(controller, options)
+    if ":" not in controller:  # (a controller of one's own takes what its class takes)
+        check_controller_options(controller, options)
     return options
 
 
@@ -160,7 +161,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     rollout.add_argument("--env", default="HRC-Handover-v0", help="environment id")
     rollout.add_argument(
-        "--controller", default="scripted", help="zero, scripted, oracle, trajopt, ppo, sac"
+        "--controller",
+        default="scripted",
+        help="zero, scripted, oracle, trajopt, ppo, sac, or your own as module:Class",
     )
     rollout.add_argument(
         "--policy",

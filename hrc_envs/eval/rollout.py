@@ -120,12 +120,36 @@ def controller_options(name: str) -> tuple[str, ...]:
     return tuple(dict.fromkeys(names))
 
 
+def _imported(spec: str) -> Callable[..., Any]:
+    """``"module:attribute"`` -> the attribute (a controller class or factory of your own)."""
+    import importlib
+
+    module, _, attribute = spec.partition(":")
+    try:
+        target = getattr(importlib.import_module(module), attribute)
+    except (ImportError, AttributeError) as error:
+        raise InvalidInputError(
+            f"controller {spec!r}: cannot import {attribute!r} from {module!r} ({error}); a "
+            "controller of your own is given as 'module:Class' (importable, e.g. on PYTHONPATH)"
+        ) from None
+    if not callable(target):
+        raise InvalidInputError(f"controller {spec!r} is not a class or factory")
+    return target
+
+
 def make_controller(name: str, **kwargs: Any):
     """Build a robot controller by name (see :data:`CONTROLLERS`), with keyword options
-    (:func:`controller_options`; for ``trajopt`` they change :data:`ROLLOUT_SETTINGS`)."""
+    (:func:`controller_options`; for ``trajopt`` they change :data:`ROLLOUT_SETTINGS`).
+
+    A controller of your own is named ``"module:Class"``: ``Class(**kwargs)`` must give an
+    object with ``reset(seed, info)`` and ``act(observation, info)`` (see
+    :class:`hrc_envs.controllers.base.Controller`)."""
+    if ":" in name:
+        return _imported(name)(**kwargs)
     if name not in CONTROLLERS:
         raise UnknownNameError(
-            f"unknown controller {name!r}; valid controllers: {', '.join(CONTROLLERS)}"
+            f"unknown controller {name!r}; valid controllers: {', '.join(CONTROLLERS)} or "
+            "'module:Class' for your own"
         )
     if kwargs:
         check_controller_options(name, kwargs)
@@ -385,11 +409,14 @@ def evaluate(
     env_kwargs = {"episodes": "test", **(env_kwargs or {})}
     controller_kwargs = dict(controller_kwargs or {})
     if isinstance(controller, str):
-        if controller not in CONTROLLERS:
+        if ":" in controller:
+            _imported(controller)  # importable before any episode runs
+        elif controller not in CONTROLLERS:
             raise UnknownNameError(
-                f"unknown controller {controller!r}; valid controllers: {', '.join(CONTROLLERS)}"
+                f"unknown controller {controller!r}; valid controllers: "
+                f"{', '.join(CONTROLLERS)} or 'module:Class' for your own"
             )
-        if controller_kwargs:
+        elif controller_kwargs:
             check_controller_options(controller, controller_kwargs)
         label = controller
     else:
