@@ -82,13 +82,11 @@ class AvoidanceEnv(HRCEnv):
     ``episode_seed``, ``data_dir``, ``episode_list``, ``forecast_every``, ``forecast_horizon``,
     ``predictor_threads``, ``handover_distance``, ``ssm``) and:
 
-    ==========================  ==================  =========================================
-    argument                    default             meaning
-    ==========================  ==================  =========================================
-    ``human_goal_tolerance``    0.1                 palm-to-target distance (m) that counts
-    ``robot_goal_tolerance``    0.2                 base-to-goal distance (m) that counts
-    ``rewards``                 AvoidanceRewards()  reward weights
-    ==========================  ==================  =========================================
+    | argument | default | meaning |
+    |---|---|---|
+    | ``human_goal_tolerance`` | 0.1 | palm-to-target distance (m) that counts |
+    | ``robot_goal_tolerance`` | 0.2 | base-to-goal distance (m) that counts |
+    | ``rewards`` | AvoidanceRewards() | reward weights |
 
     ## Version History
 

@@ -45,16 +45,12 @@ class HandoverEnv(HRCEnv):
 
     ``Box(-1, 1, (8,), float32)``, scaled by :data:`~hrc_envs.envs.base.ACTION_SCALE`:
 
-    ===  =====================================  =======================
-    idx  action                                 scale (value at 1)
-    ===  =====================================  =======================
-    0    base forward speed                     0.55 m/s
-    1    base yaw rate                          1.0 rad/s
-    2-6  right-arm joint velocities             1.5 rad/s each (Pepper's
-         (RShoulderPitch, RShoulderRoll,        actuators allow 7.3-17.4)
-         RElbowYaw, RElbowRoll, RWristYaw)
-    7    hand: >= 0 closed (hold), < 0 open     -
-    ===  =====================================  =======================
+    | idx | action | scale (value at 1) |
+    |---|---|---|
+    | 0 | base forward speed | 0.55 m/s |
+    | 1 | base yaw rate | 1.0 rad/s |
+    | 2-6 | right-arm joint velocities (RShoulderPitch, RShoulderRoll, RElbowYaw, RElbowRoll, RWristYaw) | 1.5 rad/s each (Pepper's actuators allow 7.3-17.4) |
+    | 7 | hand: >= 0 closed (hold), < 0 open | - |
 
     Values outside [-1, 1] are clipped to it, as in MuJoCo's own environments, and counted in
     ``info["action_clipped"]`` (entries beyond it by more than 1e-6). A wrong shape or NaN/inf
@@ -139,37 +135,28 @@ class HandoverEnv(HRCEnv):
 
     ## Arguments
 
-    ======================  ===================  ================================================
-    argument                default              meaning
-    ======================  ===================  ================================================
-    ``human``               ``"goal"``           human controller: ``replay``, ``forecast``,
-                                                 ``goal``, ``blind``, ``optimized``
-    ``predictor``           ``"pretrained"``     the human predictor: ``"pretrained"``,
-                                                 ``"zerovel"``, a checkpoint path or a
-                                                 ``MotionPredictor``
-    ``layout``              None                 chair layout (None: the episode's)
-    ``horizon``             160                  steps before truncation (0.05 s each)
-    ``obs_mode``            ``"flat"``           ``"flat"`` or ``"dict"``
-    ``render_mode``         None                 ``"rgb_array"`` (headless EGL) or ``"human"``
-    ``camera``              ``"overview"``       ``overview``, ``top``, ``side``,
-                                                 ``pepper/CameraTop``
-    ``width``, ``height``   640, 480             rgb_array frame size (pixels)
-    ``episodes``            ``"train"``          episode split: ``train``, ``test``, ``val``
-    ``episode_count``       100                  episodes in the list
-    ``episode_seed``        0                    seed of the list
-    ``data_dir``            None                 MoGaze-format recordings (None: the default
-                                                 synthetic dataset)
-    ``episode_list``        None                 inject a list of ``Episode`` objects
-    ``forecast_every``      0                    steps between ``info["human_forecast"]``
-                                                 updates (0: none; a rollout costs ~5 ms)
-    ``forecast_horizon``    40                   forecast length (frames)
-    ``predictor_threads``   1                    torch intra-op threads for predictor calls
-                                                 (None: torch's setting)
-    ``handover_distance``   0.1                  palm distance (m) for the handover
-    ``facing_angle``        pi/3                 facing tolerance (rad)
-    ``ssm``                 SSMParameters()      ISO/TS 15066 parameters
-    ``rewards``             HandoverRewards()    reward weights
-    ======================  ===================  ================================================
+    | argument | default | meaning |
+    |---|---|---|
+    | ``human`` | ``"goal"`` | human controller: ``replay``, ``forecast``, ``goal``, ``blind``, ``optimized`` |
+    | ``predictor`` | ``"pretrained"`` | the human predictor: ``"pretrained"``, ``"zerovel"``, a checkpoint path or a ``MotionPredictor`` |
+    | ``layout`` | None | chair layout (None: the episode's) |
+    | ``horizon`` | 160 | steps before truncation (0.05 s each) |
+    | ``obs_mode`` | ``"flat"`` | ``"flat"`` or ``"dict"`` |
+    | ``render_mode`` | None | ``"rgb_array"`` (headless EGL) or ``"human"`` |
+    | ``camera`` | ``"overview"`` | ``overview``, ``top``, ``side``, ``pepper/CameraTop`` |
+    | ``width``, ``height`` | 640, 480 | rgb_array frame size (pixels) |
+    | ``episodes`` | ``"train"`` | episode split: ``train``, ``test``, ``val`` |
+    | ``episode_count`` | 100 | episodes in the list |
+    | ``episode_seed`` | 0 | seed of the list |
+    | ``data_dir`` | None | MoGaze-format recordings (None: the default synthetic dataset) |
+    | ``episode_list`` | None | inject a list of ``Episode`` objects |
+    | ``forecast_every`` | 0 | steps between ``info["human_forecast"]`` updates (0: none; a rollout costs ~5 ms) |
+    | ``forecast_horizon`` | 40 | forecast length (frames) |
+    | ``predictor_threads`` | 1 | torch intra-op threads for predictor calls (None: torch's setting) |
+    | ``handover_distance`` | 0.1 | palm distance (m) for the handover |
+    | ``facing_angle`` | pi/3 | facing tolerance (rad) |
+    | ``ssm`` | SSMParameters() | ISO/TS 15066 parameters |
+    | ``rewards`` | HandoverRewards() | reward weights |
 
     ## Version History
 
