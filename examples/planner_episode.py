@@ -14,7 +14,7 @@ import argparse
 
 import gymnasium
 
-from hrc_envs.controllers.trajopt import ROLLOUT_SETTINGS, TrajOptController
+from hrc_envs.controllers.trajopt import TrajOptController
 from hrc_envs.eval.rollout import run_episode
 
 
@@ -24,7 +24,7 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--max-iter", type=int, default=20)
     args = p.parse_args(argv)
     env = gymnasium.make("HRC-Handover-v0", episodes="test", episode_count=args.episode + 1)
-    controller = TrajOptController(**{**ROLLOUT_SETTINGS, "max_iter": args.max_iter})
+    controller = TrajOptController(max_iter=args.max_iter)  # the rollout settings otherwise
     result = run_episode(env, controller, args.episode, env_id="HRC-Handover-v0")
     print(
         f"episode {args.episode}: success {result.success} ({result.failure or 'none'}), "

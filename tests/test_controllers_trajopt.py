@@ -13,7 +13,7 @@ from test_envs_support import env_kwargs, goal_predictor, human_palm, reaching_h
 
 import hrc_envs.plan.solver as solver_module
 from hrc_envs.controllers import Controller, TrajOptController
-from hrc_envs.controllers.trajopt import PlanPreview, task_from_state
+from hrc_envs.controllers.trajopt import ROLLOUT_SETTINGS, PlanPreview, task_from_state
 from hrc_envs.envs import HandoverEnv
 from hrc_envs.envs.parallel import parallel_env
 from hrc_envs.envs.rendering import Ghosts, plan_ghosts
@@ -36,9 +36,30 @@ def planning_pvred():
     return build_predictor("pvred", hidden=16, dropout=0.0, recurrent_dropout=0.0).eval()
 
 
+THESIS_PLANNER = {
+    "method": "ours",
+    "horizon": None,
+    "handover": "thesis",
+    "env_limits": False,
+    "clearance": None,
+    "arm_clearance": None,
+    "time_limit": 30.0,
+}
+"""The thesis's planner (what these tests were written for); the constructor's defaults are the
+rollout settings."""
+
+
 def controller(**extra) -> TrajOptController:
-    kwargs = {"predictor": planning_pvred(), "max_iter": 3, "first_max_iter": 4}
+    kwargs = {**THESIS_PLANNER, "predictor": planning_pvred(), "max_iter": 3, "first_max_iter": 4}
     return TrajOptController(**{**kwargs, **extra})
+
+
+def test_the_constructors_defaults_are_the_rollout_settings():
+    import inspect
+
+    params = inspect.signature(TrajOptController).parameters
+    for name, value in ROLLOUT_SETTINGS.items():
+        assert params[name].default == value, name
 
 
 @pytest.fixture(scope="module")

@@ -245,10 +245,17 @@ def task_from_state(
 class TrajOptController:
     """The planner as MPC: re-plans every ``replan_every`` steps, executes the plan in between.
 
+    The defaults are :data:`ROLLOUT_SETTINGS`, the validated settings ``hrc-envs rollout
+    --controller trajopt`` runs (predict-then-plan against the goal-conditioned model, a 2 s
+    receding horizon re-planned at 4 Hz, the hand presented to the participant); the thesis's
+    planner is ``TrajOptController("ours", horizon=None, handover="thesis", predictor=None,
+    env_limits=False, clearance=None, arm_clearance=None)``.
+
     Args:
-        method: ``"ours"`` (default; alpha^H = alpha^R = 10), ``"human_prio"``, ``"robot_prio"``
-            (warm-started co-optimisation), or any other name of :data:`hrc_envs.plan.METHODS`
-            (solved cold each time).
+        method: ``"initial"`` (default: predict, then plan Pepper alone), ``"ours"``
+            (alpha^H = alpha^R = 10), ``"human_prio"``, ``"robot_prio"`` (warm-started
+            co-optimisation), or any other name of :data:`hrc_envs.plan.METHODS` (solved cold
+            each time).
         replan_every: steps (0.05 s each) between solves, >= 1.
         horizon: planned steps: None = to ``end_margin`` steps before the episode's end (a
             shrinking horizon), an int = a fixed receding horizon.
@@ -277,7 +284,7 @@ class TrajOptController:
             predictor's name (``"goal_pvred"``: the goal-conditioned model the env's ``goal``
             human runs, given the env's current human goal, held over the plan) or a
             :class:`~hrc_envs.predict.MotionPredictor`.
-        handover: how the plan's handover is stated: ``"thesis"`` (default; the thesis's handover
+        handover: how the plan's handover is stated: ``"thesis"`` (the thesis's handover
             constraint, :class:`~hrc_envs.plan.constraints.HandoverConstraint`: the palms meet at
             the plan's last step), or ``"present"`` (for the env's participant, who reaches for
             Pepper's palm once Pepper presents it: Pepper's palm presented —
@@ -285,7 +292,7 @@ class TrajOptController:
             Pepper facing the human within ``present_facing`` (cosine) — at every step from
             ``present_from`` on (:class:`~hrc_envs.plan.constraints.PresentHandConstraint`), and
             within ``reach`` of the human's right shoulder from ``reach_from`` on, or at the last
-            step when None (:class:`~hrc_envs.plan.constraints.ReachConstraint`). Before a
+            step when None (:class:`~hrc_envs.plan.constraints.ReachConstraint`; the default). Before a
             pick-handover's pick only the presentation is planned.
             Once the human offers (its right palm, from the last observed frame, at least 0.75 m
             high, within 0.75 m of Pepper's base on the floor and within ``offer_distance`` of
@@ -328,22 +335,22 @@ class TrajOptController:
 
     def __init__(
         self,
-        method: str = "ours",
+        method: str = ROLLOUT_SETTINGS["method"],
         *,
-        replan_every: int = 5,
-        horizon: int | None = None,
+        replan_every: int = ROLLOUT_SETTINGS["replan_every"],
+        horizon: int | None = ROLLOUT_SETTINGS["horizon"],
         min_horizon: int = 5,
         end_margin: int = 2,
-        max_iter: int = 60,
-        first_max_iter: int | None = 150,
-        time_limit: float = 30.0,
+        max_iter: int = ROLLOUT_SETTINGS["max_iter"],
+        first_max_iter: int | None = ROLLOUT_SETTINGS["first_max_iter"],
+        time_limit: float = ROLLOUT_SETTINGS["time_limit"],
         handover_distance: float | None = None,
-        clearance: float | None = None,
+        clearance: float | None = ROLLOUT_SETTINGS["clearance"],
         robot_radius: float = 0.3,
-        arm_clearance: float | None = None,
+        arm_clearance: float | None = ROLLOUT_SETTINGS["arm_clearance"],
         human_bound: float | tuple[float, ...] | None = None,
-        predictor: MotionPredictor | str | None = None,
-        handover: str = "thesis",
+        predictor: MotionPredictor | str | None = ROLLOUT_SETTINGS["predictor"],
+        handover: str = ROLLOUT_SETTINGS["handover"],
         present_from: int = 10,
         present_height: float = 0.8,
         present_ahead: float = 0.28,
@@ -352,7 +359,7 @@ class TrajOptController:
         reach_from: int | None = None,
         offer_distance: float = 0.4,
         meet_from: int = 20,
-        env_limits: bool = False,
+        env_limits: bool = ROLLOUT_SETTINGS["env_limits"],
         yield_target: float | None = None,
         avoid_clearance: float | None = None,
         avoid_arm: bool = True,

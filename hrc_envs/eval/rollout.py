@@ -43,9 +43,9 @@ __all__ = [
 
 
 def _trajopt(**kwargs: Any):
-    from hrc_envs.controllers.trajopt import ROLLOUT_SETTINGS, TrajOptController
+    from hrc_envs.controllers.trajopt import TrajOptController
 
-    return TrajOptController(**{**ROLLOUT_SETTINGS, **kwargs})
+    return TrajOptController(**kwargs)  # (its defaults are ROLLOUT_SETTINGS)
 
 
 def _sb3(algo: str) -> Callable[..., Any]:
