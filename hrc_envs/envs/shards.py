@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import os
 import pickle
+import signal
 import socket
 import subprocess
 import sys
@@ -47,6 +48,9 @@ list cache can take minutes to certify)."""
 
 def worker_main() -> None:
     """A worker's entry point: ``sys.argv[1]`` is the file descriptor of its socket."""
+    # Ctrl-C in a terminal reaches the whole process group: the caller handles it (and closes
+    # its workers); a worker ends when its socket closes
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     conn = Connection(int(sys.argv[1]))
     try:
         env_id, num_envs, kwargs = conn.recv()
