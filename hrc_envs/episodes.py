@@ -32,6 +32,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from hrc_envs.conventions import FPS
 from hrc_envs.data.layout import layout_at
 from hrc_envs.data.mogaze import Recording, list_recordings, load_recording
 from hrc_envs.data.windows import pick_place_events, split_by_participant, to_fps
@@ -54,8 +55,6 @@ __all__ = [
 ]
 
 TASKS: tuple[str, ...] = ("handover", "avoidance", "pick_handover")
-FPS = 20.0
-"""Frame rate of episodes (frames per second)."""
 ROBOT_CLEARANCE = 0.30
 """Minimum distance (m) from Pepper's base centre to any obstacle footprint at start and goal
 (Pepper's base reaches 0.23-0.28 m from its centre)."""

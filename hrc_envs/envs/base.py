@@ -14,7 +14,6 @@ PettingZoo env drive an :class:`HRCEnv` through its public methods only (:meth:`
 
 from __future__ import annotations
 
-import difflib
 import functools
 import math
 import os
@@ -29,6 +28,7 @@ import numpy as np
 import torch
 from gymnasium import spaces
 
+from hrc_envs.conventions import ACTION_DIM
 from hrc_envs.envs.episode_lists import Certificate, certified_episodes
 from hrc_envs.envs.humans import (
     HUMAN_CONTROLLERS,
@@ -52,7 +52,13 @@ from hrc_envs.envs.safety import SafetyReport, SSMParameters
 from hrc_envs.envs.tasks.base import CONTACT_SPEED, Task, human_heading
 from hrc_envs.envs.world import CONTROL_DT, World, _offsets_key, compiled_scene
 from hrc_envs.episodes import SPLITS, Episode
-from hrc_envs.errors import HrcEnvsError, InvalidInputError, UnknownNameError, check_number
+from hrc_envs.errors import (
+    HrcEnvsError,
+    InvalidInputError,
+    UnknownNameError,
+    check_number,
+    did_you_mean,
+)
 from hrc_envs.kinematics.human import STATE_DIM
 from hrc_envs.kinematics.pepper import ARM_JOINTS
 from hrc_envs.predict.base import MotionPredictor
@@ -73,8 +79,6 @@ kitchen's distances and for the human to walk, reach and hand over; the planner 
 thesis's 2 s horizon and re-plans)."""
 HISTORY_FRAMES = 20
 """Observed human frames before the first step (1 s)."""
-ACTION_DIM = 8
-"""Forward speed, yaw rate, five right-arm joint velocities, hand."""
 ARM_ACTION_SCALE = 1.5
 """Arm joint velocity (rad/s) per unit of the arm actions: Pepper's actuators allow 7.3-17.4
 rad/s, which made a unit of action (and an RL policy's initial exploration noise) thrash the
@@ -101,11 +105,6 @@ def _footprints(layout: str) -> tuple:
 def _camera_names() -> tuple[str, ...]:
     model = compiled_scene("apart").model
     return tuple(model.camera(i).name for i in range(model.ncam))
-
-
-def _did_you_mean(name: str, valid: Sequence[str]) -> str:
-    close = difflib.get_close_matches(str(name), list(valid), n=1, cutoff=0.5)
-    return f" Did you mean {close[0]!r}?" if close else ""
 
 
 class HRCEnv(gym.Env[np.ndarray | dict[str, np.ndarray], np.ndarray]):
@@ -183,17 +182,17 @@ class HRCEnv(gym.Env[np.ndarray | dict[str, np.ndarray], np.ndarray]):
             names = ", ".join(repr(k) for k in unknown)
             raise InvalidInputError(
                 f"{type(self).__name__}: unknown argument(s) {names}; valid: {', '.join(valid)}."
-                + _did_you_mean(next(iter(unknown)), valid)
+                + did_you_mean(next(iter(unknown)), valid)
             )
         if human not in HUMAN_CONTROLLERS:
             raise UnknownNameError(
                 f"unknown human controller {human!r}; valid: {', '.join(HUMAN_CONTROLLERS)}."
-                + _did_you_mean(human, list(HUMAN_CONTROLLERS))
+                + did_you_mean(human, list(HUMAN_CONTROLLERS))
             )
         if layout is not None and layout not in LAYOUTS:
             raise UnknownNameError(
                 f"unknown layout {layout!r}; valid: None (the episode's), {', '.join(LAYOUTS)}."
-                + _did_you_mean(layout, LAYOUTS)
+                + did_you_mean(layout, LAYOUTS)
             )
         if episode_count is None:
             episode_count = self.EPISODE_COUNT
@@ -224,12 +223,12 @@ class HRCEnv(gym.Env[np.ndarray | dict[str, np.ndarray], np.ndarray]):
         if camera not in _camera_names():
             raise UnknownNameError(
                 f"unknown camera {camera!r}; valid: {', '.join(_camera_names())}."
-                + _did_you_mean(camera, _camera_names())
+                + did_you_mean(camera, _camera_names())
             )
         if episode_list is None and episodes not in SPLITS:
             raise UnknownNameError(
                 f"unknown episodes split {episodes!r}; valid: {', '.join(SPLITS)}."
-                + _did_you_mean(episodes, SPLITS)
+                + did_you_mean(episodes, SPLITS)
             )
         if predictor_threads is not None and (
             isinstance(predictor_threads, bool)
@@ -634,7 +633,7 @@ class HRCEnv(gym.Env[np.ndarray | dict[str, np.ndarray], np.ndarray]):
         if camera not in _camera_names():
             raise UnknownNameError(
                 f"unknown camera {camera!r}; valid: {', '.join(_camera_names())}."
-                + _did_you_mean(camera, _camera_names())
+                + did_you_mean(camera, _camera_names())
             )
         return self._renderer.rgb(self.world.model, self.world.data, camera, ghosts=ghosts)
 

@@ -29,7 +29,6 @@ import functools
 import hashlib
 import json
 import math
-import os
 import pickle
 import warnings
 from dataclasses import dataclass
@@ -46,6 +45,7 @@ from hrc_envs.episodes import (
     iter_episodes,
 )
 from hrc_envs.errors import InvalidInputError, UnknownNameError
+from hrc_envs.files import atomic_write, atomic_write_text
 
 __all__ = ["LIST_VERSION", "Certificate", "certified_episodes"]
 
@@ -253,11 +253,7 @@ def ship_list(task: str, split: str, seed: int, count: int, horizon: int = 160) 
         "episodes": episodes,
     }
     path = _shipped_file(task, split, seed, horizon)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(f".tmp{os.getpid()}")
-    tmp.write_text(json.dumps(shipped, indent=0) + "\n")
-    os.replace(tmp, path)
-    return path
+    return atomic_write_text(path, json.dumps(shipped, indent=0) + "\n")
 
 
 SHIPPED_LISTS: tuple[tuple[str, int, int], ...] = (
@@ -296,11 +292,7 @@ def _certify(task: str, candidates: list[Episode], horizon: int) -> list[bool]:
 
 def _save(path: Path, state: dict[str, Any]) -> None:
     """Write the list's state atomically (a reader never sees a torn file)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(f".tmp{os.getpid()}")
-    with tmp.open("wb") as f:
-        pickle.dump(state, f)
-    os.replace(tmp, path)
+    atomic_write(path, lambda tmp: tmp.write_bytes(pickle.dumps(state)))
 
 
 @functools.lru_cache(maxsize=32)

@@ -37,7 +37,7 @@ import numpy as np
 import torch
 
 from hrc_envs.episodes import Episode
-from hrc_envs.errors import HrcEnvsError, InvalidInputError, UnknownNameError
+from hrc_envs.errors import HrcEnvsError, InvalidInputError, UnknownNameError, did_you_mean
 from hrc_envs.kinematics.human import STATE_DIM
 from hrc_envs.predict.base import GOAL_DIM, MotionPredictor
 from hrc_envs.predict.recurrent import (
@@ -671,10 +671,7 @@ def make_human(
         UnknownNameError: unknown name (the message lists the valid ones).
     """
     if name not in HUMAN_CONTROLLERS:
-        import difflib
-
-        close = difflib.get_close_matches(str(name), list(HUMAN_CONTROLLERS), n=1)
-        hint = f" Did you mean {close[0]!r}?" if close else ""
+        hint = did_you_mean(name, HUMAN_CONTROLLERS)
         raise UnknownNameError(
             f"unknown human controller {name!r}; valid: {', '.join(HUMAN_CONTROLLERS)}.{hint}"
         )
