@@ -96,25 +96,18 @@ def resolve_predictor(spec: PredictorSpec, kind: str) -> MotionPredictor:
             them).
         HrcEnvsError: this installation has no pretrained-weights module.
     """
-    if isinstance(spec, MotionPredictor):
-        model = spec
-    elif isinstance(spec, str) and spec == "pretrained":
-        model = _load_pretrained(kind)
-    elif isinstance(spec, str) and spec == "zerovel":
-        from hrc_envs.predict import ZeroVelocity
+    if isinstance(spec, str) and spec == "pretrained":
+        model = _load_pretrained(kind)  # the shipped model of the kind the human needs
+    else:  # the predictor grammar of the whole package (hrc_envs.predict.spec)
+        from hrc_envs.predict.spec import load_predictor
 
-        model = ZeroVelocity()
-    elif isinstance(spec, Path) or (
-        isinstance(spec, str) and (Path(spec).suffix in (".pt", ".pth") or Path(spec).is_file())
-    ):
-        from hrc_envs.predict import load_checkpoint
-
-        model = load_checkpoint(spec)
-    else:
-        raise InvalidInputError(
-            f"predictor must be 'pretrained', 'zerovel', a checkpoint path (.pt) or a "
-            f"MotionPredictor, got {spec!r}"
-        )
+        try:
+            model, _ = load_predictor(spec)
+        except InvalidInputError as exc:
+            raise InvalidInputError(
+                f"predictor must be 'pretrained', 'zerovel', a checkpoint path (.pt), a shipped "
+                f"predictor's name or a MotionPredictor ({exc})"
+            ) from None
     if kind == "goal" and not model.takes_goal:
         raise InvalidInputError(
             f"the 'goal' human needs a goal-conditioned predictor (arch 'goal_pvred'); got arch "
