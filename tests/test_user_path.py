@@ -119,3 +119,49 @@ def test_the_version_is_printed(capsys):
     with pytest.raises(SystemExit) as exit_:
         main(["--version"])
     assert exit_.value.code == 0 and capsys.readouterr().out.startswith("hrc-envs ")
+
+
+def test_the_cli_parser_is_built_without_torch():
+    """``hrc-envs --help`` stays fast: the packages export lazily (torch loads on first use)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys; from hrc_envs.cli import build_parser; build_parser(); "
+        "print(sorted(m for m in ('torch', 'scipy', 'mujoco') if m in sys.modules))"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "[]"
+
+
+def test_every_planner_experiment_has_its_cli_verb():
+    from hrc_envs.cli import build_parser
+    from hrc_envs.plan.experiments import EXPERIMENTS
+
+    parser = build_parser()
+    for name in EXPERIMENTS:
+        args = parser.parse_args(["plan", name, "--toy"])
+        assert args.plan_command == name
+
+
+def test_lazy_package_exports_resolve_and_list():
+    import hrc_envs.data as data
+    import hrc_envs.plan as plan
+    import hrc_envs.predict as predict
+
+    for package in (data, plan, predict):
+        for name in package.__all__:
+            assert getattr(package, name) is not None, (package.__name__, name)
+            assert name in dir(package)
+    with pytest.raises(AttributeError, match="no attribute 'nope'"):
+        predict.nope  # noqa: B018
+
+
+def test_a_public_name_that_is_also_a_submodule_stays_the_function():
+    import importlib
+
+    importlib.import_module("hrc_envs.predict.train")  # the submodule is imported...
+    from hrc_envs.predict import train  # ...and the package's `train` is still the function
+
+    assert callable(train) and train.__module__ == "hrc_envs.predict.train"

@@ -376,8 +376,6 @@ def add_plan_commands(subparsers: Any) -> argparse.ArgumentParser:
     the command line in ``args.argv`` for the results file (set by :func:`main`, or by the
     caller: ``args.argv = ["plan", ...]``).
     """
-    from hrc_envs.plan.experiments import EXPERIMENTS
-
     plan = subparsers.add_parser(
         "plan",
         help="run the planner experiments (thesis chapters 4 and 5)",
@@ -385,7 +383,8 @@ def add_plan_commands(subparsers: Any) -> argparse.ArgumentParser:
         "Markdown table with its command line, CSV files and a plot.",
     )
     sub = plan.add_subparsers(dest="plan_command", required=True, metavar="EXPERIMENT")
-    helps = {
+    helps = {  # one per hrc_envs.plan.experiments.EXPERIMENTS (a test checks; importing that
+        # module here would import torch for every ``--help``)
         "goal": "prediction with the goal constraint (Tables 4.1/4.3)",
         "collision": "prediction with the collision constraint (Table 4.2)",
         "avoidance": "joint collision avoidance (Table 5.1)",
@@ -393,8 +392,8 @@ def add_plan_commands(subparsers: Any) -> argparse.ArgumentParser:
         "sweep": "the alpha^R sweep (Fig. 5.3)",
         "pick_handover": "pick before handover (5.6.5)",
     }
-    for name in EXPERIMENTS:
-        p = sub.add_parser(name, help=helps[name], description=helps[name])
+    for name, text in helps.items():
+        p = sub.add_parser(name, help=text, description=text)
         p.add_argument(
             "--episodes", type=int, default=None,
             help=f"episodes (default {_DEFAULT_EPISODES[name]})",

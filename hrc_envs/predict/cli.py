@@ -20,8 +20,7 @@ from typing import Any
 
 from hrc_envs.conventions import FPS
 from hrc_envs.errors import InvalidInputError
-from hrc_envs.predict.config import ARCHITECTURES, PredictorConfig
-from hrc_envs.predict.evaluation import DEFAULT_HORIZONS_S
+from hrc_envs.predict.config import ARCHITECTURES, DEFAULT_HORIZONS_S, PredictorConfig
 
 __all__ = ["add_predict_commands", "evaluate_command", "search_command", "train_command"]
 

@@ -13,7 +13,10 @@ from typing import Any
 from hrc_envs.conventions import FPS
 from hrc_envs.errors import InvalidInputError, UnknownNameError, did_you_mean
 
-__all__ = ["ARCHITECTURES", "PredictorConfig"]
+DEFAULT_HORIZONS_S: tuple[float, ...] = (0.5, 1.0, 1.5, 2.0, 3.0, 5.0)
+"""Horizons of thesis Table 3.1 (s): the evaluation's default."""
+
+__all__ = ["ARCHITECTURES", "DEFAULT_HORIZONS_S", "PredictorConfig"]
 
 ARCHITECTURES: tuple[str, ...] = ("zerovel", "basic", "residual", "pvred", "goal_pvred")
 """Names accepted by :func:`hrc_envs.predict.build_predictor` (thesis 3.4 and 6.4.1):

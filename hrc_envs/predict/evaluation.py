@@ -34,6 +34,7 @@ from hrc_envs.kinematics.human import JOINT_NAMES, STATE_DIM
 from hrc_envs.kinematics.rotations import euler_xyz_to_matrix, geodesic_angle
 from hrc_envs.predict.base import GOAL_DIM, MotionPredictor
 from hrc_envs.predict.checkpoint import atomic_write
+from hrc_envs.predict.config import DEFAULT_HORIZONS_S
 from hrc_envs.predict.train import iterate_batches
 
 __all__ = [
@@ -47,9 +48,6 @@ __all__ = [
     "plot_error_vs_horizon",
     "write_tables_csv",
 ]
-
-DEFAULT_HORIZONS_S: tuple[float, ...] = (0.5, 1.0, 1.5, 2.0, 3.0, 5.0)
-"""Horizons of thesis Table 3.1 (s)."""
 
 
 def base_position_error(prediction: Tensor, truth: Tensor) -> Tensor:
