@@ -180,3 +180,31 @@ def test_a_training_run_killed_midway_resumes_from_its_last_checkpoint(tmp_path)
         int(float(r["time/total_timesteps"])) for r in csv.DictReader((out / "progress.csv").open())
     ]
     assert steps == sorted(set(steps)) and steps[0] <= 256 and steps[-1] >= 2048
+
+
+def test_the_comparison_reuses_earlier_rows_only_when_asked(tmp_path, monkeypatch):
+    import json
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "baselines" / "rl"))
+    try:
+        import compare
+    finally:
+        sys.path.pop(0)
+    first, second = tmp_path / "a", tmp_path / "b"
+    compare.main(["--env", "HRC-Handover-v0", "--episodes", "2", "--controllers", "zero",
+                  "--out", str(first)])  # fmt: skip
+    made = json.loads((first / "comparison_handover.json").read_text())
+    import hrc_envs.eval.rollout as rollout
+
+    def never(*args, **kwargs):
+        raise AssertionError("a reused row was run again")
+
+    monkeypatch.setattr(compare, "evaluate", never)
+    compare.main(["--env", "HRC-Handover-v0", "--episodes", "2", "--controllers", "zero",
+                  "--out", str(second), "--reuse", str(first / "comparison_handover.json")])  # fmt: skip
+    again = json.loads((second / "comparison_handover.json").read_text())
+    assert again["summaries"] == made["summaries"]
+    assert "Rows read from" in (second / "comparison.md").read_text()
+    assert rollout.evaluate is not never

@@ -44,6 +44,10 @@ def _from_json(path: Path) -> list[EpisodeResult]:
     rows = json.loads(path.read_text())
     if isinstance(rows, dict):  # {"episodes": [...]} or similar
         rows = rows.get("episodes") or rows.get("results") or []
+    return _from_json_rows(rows)
+
+
+def _from_json_rows(rows: list[dict[str, Any]]) -> list[EpisodeResult]:
     fields = EpisodeResult.__dataclass_fields__
     out = []
     for row in rows:
@@ -89,6 +93,14 @@ def main(argv: list[str] | None = None) -> None:
         "is too slow to rerun here); LABEL names the row (default trajopt); files with the same "
         "label are one row, their episodes in the order given",
     )
+    p.add_argument(
+        "--reuse",
+        type=Path,
+        default=None,
+        metavar="JSON",
+        help="read the rows of --controllers found in this earlier comparison_<task>.json (same "
+        "list and episodes) instead of running them again; the section says which",
+    )
     args = p.parse_args(argv)
     env_kwargs = {"episode_seed": args.episode_seed, "episode_count": args.episodes}
     task = TASKS[args.env]
@@ -96,7 +108,20 @@ def main(argv: list[str] | None = None) -> None:
     episodes: dict[str, Any] = {}
     commands: list[str] = []
     skipped: list[str] = []
+    reused: list[str] = []
+    earlier = json.loads(args.reuse.read_text())["episodes"] if args.reuse else {}
     for name in [c for c in args.controllers.split(",") if c]:
+        rows = earlier.get(name)
+        if rows is not None and len(rows) == args.episodes:
+            results = _from_json_rows(rows)
+            summaries.append(summarize(results))
+            episodes[name] = rows
+            reused.append(name)
+            commands.append(
+                f"hrc-envs rollout --env {args.env} --controller {name} --episodes {args.episodes}"
+                + (f" --episode-seed {args.episode_seed}" if args.episode_seed else "")
+            )
+            continue
         if name in ("ppo", "sac") and not (POLICY_DIR / f"{name}_{task}.zip").is_file():
             skipped.append(f"{name}: no shipped {name}_{task} policy")
             print(f"skipping {skipped[-1]}")
@@ -156,6 +181,15 @@ def main(argv: list[str] | None = None) -> None:
             table,
             "",
             *([f"Rows left out: {'; '.join(skipped)}.", ""] if skipped else []),
+            *(
+                [
+                    f"Rows read from {args.reuse} (made by the same command on the same list, "
+                    f"not run again): {', '.join(reused)}.",
+                    "",
+                ]
+                if reused
+                else []
+            ),
         ]
     )
     md = args.out / "comparison.md"
