@@ -496,52 +496,6 @@ def evaluate(
             ):
                 results.extend(part)
     return sorted(results, key=lambda r: r.episode)
-    chunks = [remaining[i::workers] for i in range(min(workers, len(remaining)))]
-    jobs = [(env_id, controller, env_kwargs, controller_kwargs, chunk) for chunk in chunks]
-    if ray_address is not None:
-        try:
-            import ray
-        except ImportError as error:
-            raise InvalidInputError(
-                "--ray-address needs Ray: pip install 'hrc_envs[ray]'"
-            ) from error
-        try:
-            ray.init(address=ray_address, ignore_reinit_error=True)
-        except (ConnectionError, RuntimeError, ValueError) as error:  # no cluster, bad address
-            first = str(error).strip().splitlines()[0] if str(error).strip() else ""
-            raise InvalidInputError(
-                f"could not connect to Ray at {ray_address!r} ({type(error).__name__}: {first}); "
-                "start one with 'ray start --head' or pass a cluster address (ray://HOST:10001 "
-                "needs pip install 'ray[client]')"
-            ) from error
-        remote = ray.remote(_worker)
-        for part in ray.get([remote.remote(job) for job in jobs]):
-            results.extend(part)
-    elif len(jobs) == 1:
-        import gymnasium
-        from tqdm import tqdm
-
-        import hrc_envs  # noqa: F401
-
-        env = gymnasium.make(env_id, **env_kwargs)
-        ctrl = make_controller(controller, **controller_kwargs)
-        try:
-            for i in tqdm(jobs[0][4], desc=f"{controller} on {env_id}", disable=not progress):
-                results.append(run_episode(env, ctrl, i, env_id=env_id))
-        finally:
-            env.close()
-    else:
-        from tqdm import tqdm
-
-        with ProcessPoolExecutor(max_workers=len(jobs)) as pool:
-            for part in tqdm(
-                pool.map(_worker, jobs),
-                total=len(jobs),
-                desc=f"{controller} on {env_id}",
-                disable=not progress,
-            ):
-                results.extend(part)
-    return sorted(results, key=lambda r: r.episode)
 
 
 def summarize(results: Sequence[EpisodeResult]) -> dict[str, Any]:
