@@ -678,11 +678,6 @@ class HRCEnv(gym.Env[np.ndarray | dict[str, np.ndarray], np.ndarray]):
         """Fraction of the horizon left (1 at reset, 0 at the horizon and after)."""
         return max(0.0, 1.0 - self._t / self.horizon)
 
-    def _robot_frame(self) -> tuple[np.ndarray, float, float]:
-        assert self.world is not None
-        state = self.world.robot_state()
-        return state[:2], float(np.cos(state[2])), float(np.sin(state[2]))
-
     def _observation(self) -> np.ndarray | dict[str, np.ndarray]:
         assert self.world is not None
         world, views = self.world, self._views
