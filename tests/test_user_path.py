@@ -165,3 +165,67 @@ def test_a_public_name_that_is_also_a_submodule_stays_the_function():
     from hrc_envs.predict import train  # ...and the package's `train` is still the function
 
     assert callable(train) and train.__module__ == "hrc_envs.predict.train"
+
+
+class _FakeRay:
+    """Just enough of Ray's API to run ``evaluate``'s Ray path in this process."""
+
+    def __init__(self, fail: Exception | None = None) -> None:
+        self.fail, self.tasks = fail, 0
+
+    def init(self, address=None, ignore_reinit_error=False):
+        if self.fail is not None:
+            raise self.fail
+
+    def remote(self, fn):
+        fake = self
+
+        class Remote:
+            @staticmethod
+            def remote(job):
+                fake.tasks += 1
+                return fn(job)
+
+        return Remote
+
+    def wait(self, pending, num_returns=1):
+        return pending[:num_returns], pending[num_returns:]
+
+    def get(self, ref):
+        return ref
+
+
+def test_on_ray_every_episode_is_its_own_task(monkeypatch):
+    import sys
+
+    fake = _FakeRay()
+    monkeypatch.setitem(sys.modules, "ray", fake)
+    on_ray = evaluate(ENV, "zero", 3, ray_address="auto", progress=False)
+    here = evaluate(ENV, "zero", 3, progress=False)
+    assert fake.tasks == 3  # one per episode (not one per worker chunk)
+    assert [(r.episode, r.steps, r.failure) for r in on_ray] == [
+        (r.episode, r.steps, r.failure) for r in here
+    ]
+
+
+def test_a_ray_cluster_that_cannot_be_reached_is_a_one_line_error(monkeypatch):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "ray", _FakeRay(ConnectionError("no cluster\nat all")))
+    with pytest.raises(InvalidInputError, match="could not connect to Ray at 'auto'") as error:
+        evaluate(ENV, "zero", 1, ray_address="auto")
+    assert "\n" not in str(error.value)
+    monkeypatch.setitem(sys.modules, "ray", None)  # not installed
+    with pytest.raises(InvalidInputError, match=r"pip install 'hrc_envs\[ray\]'"):
+        evaluate(ENV, "zero", 1, ray_address="auto")
+
+
+@pytest.mark.skipif(
+    not __import__("os").environ.get("HRC_ENVS_TEST_RAY")
+    or __import__("importlib").util.find_spec("ray") is None,
+    reason="starts a local Ray instance (a minute or two): needs ray and HRC_ENVS_TEST_RAY=1",
+)
+def test_a_local_ray_instance_runs_the_episodes_as_in_this_process():
+    on_ray = evaluate(ENV, "zero", 2, ray_address="local", progress=False)
+    here = evaluate(ENV, "zero", 2, progress=False)
+    assert [(r.steps, r.failure) for r in on_ray] == [(r.steps, r.failure) for r in here]

@@ -470,7 +470,7 @@ def evaluate(
             raise InvalidInputError(
                 f"could not connect to Ray at {ray_address!r} ({type(error).__name__}: {first}); "
                 "start one with 'ray start --head' or pass a cluster address (ray://HOST:10001 "
-                "needs pip install 'ray[client]')"
+                "needs Ray's client: pip install 'hrc_envs[ray]')"
             ) from error
         remote = ray.remote(_worker)
         pending = [
