@@ -69,6 +69,9 @@ _SCALARS = (int, float, bool)
 """Python scalar types a batched info keeps in a typed array (as gymnasium's vector envs)."""
 
 
+_ONE_TRUE = np.ones(1, dtype=np.bool_)
+
+
 def _batch_one(info: dict[str, Any]) -> dict[str, Any]:
     """:meth:`HRCVectorEnv._batch_infos` of one sub-env (nothing to box: one value per key)."""
     out: dict[str, Any] = {}
@@ -85,7 +88,7 @@ def _batch_one(info: dict[str, Any]) -> dict[str, Any]:
         else:
             array = np.empty(1, dtype=object)
             array[0] = value
-        out[key], out[f"_{key}"] = array, np.ones(1, dtype=np.bool_)
+        out[key], out[f"_{key}"] = array, _ONE_TRUE.copy()
     return out
 
 
@@ -666,12 +669,13 @@ class HRCVectorEnv(VectorEnv):
             keys.update(dict.fromkeys(infos[i]))  # type: ignore[arg-type]
         out: dict[str, Any] = {}
         everyone = len(present) == n
+        all_true = np.ones(n, dtype=np.bool_)
         for key in keys:
             rows = [i for i in present if key in infos[i]]  # type: ignore[operator]
             values = [infos[i][key] for i in rows]  # type: ignore[index]
             full = everyone and len(rows) == n
             if full:
-                mask = np.ones(n, dtype=np.bool_)
+                mask = all_true.copy()
             else:
                 mask = np.zeros(n, dtype=np.bool_)
                 mask[rows] = True
