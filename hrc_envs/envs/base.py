@@ -107,6 +107,19 @@ def _camera_names() -> tuple[str, ...]:
     return tuple(model.camera(i).name for i in range(model.ncam))
 
 
+def task_setting(name: str, doc: str) -> property:
+    """An env property that reads and writes the task's float setting ``name`` (``env.<name>``
+    is ``env.task.<name>``)."""
+
+    def get(self: HRCEnv) -> float:
+        return getattr(self.task, name)
+
+    def set_(self: HRCEnv, value: float) -> None:
+        setattr(self.task, name, float(value))
+
+    return property(get, set_, doc=doc)
+
+
 class HRCEnv(gym.Env[np.ndarray | dict[str, np.ndarray], np.ndarray]):
     """Base of the HRC task environments (not registered itself; see the task classes' manuals).
 

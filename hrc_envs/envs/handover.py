@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from hrc_envs.envs.base import HRCEnv
+from hrc_envs.envs.base import HRCEnv, task_setting
 from hrc_envs.envs.tasks.handover import HandoverRewards, HandoverTask
 
 __all__ = ["HandoverEnv", "HandoverRewards"]
@@ -175,11 +175,6 @@ class HandoverEnv(HRCEnv):
     ) -> None:
         super().__init__(HandoverTask(facing_angle=facing_angle, rewards=rewards), **kwargs)
 
-    @property
-    def facing_angle(self) -> float:
-        """The facing tolerance (rad; ``env.task.facing_angle``)."""
-        return self.task.facing_angle
-
-    @facing_angle.setter
-    def facing_angle(self, value: float) -> None:
-        self.task.facing_angle = float(value)
+    facing_angle = task_setting(
+        "facing_angle", "The facing tolerance (rad; ``env.task.facing_angle``)."
+    )

@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from hrc_envs.envs.base import HRCEnv
+from hrc_envs.envs.base import HRCEnv, task_setting
 from hrc_envs.envs.tasks.pick_handover import PickHandoverRewards, PickHandoverTask
 
 __all__ = ["PickHandoverEnv", "PickHandoverRewards"]
@@ -90,20 +90,11 @@ class PickHandoverEnv(HRCEnv):
         )
         super().__init__(task, **kwargs)
 
-    @property
-    def facing_angle(self) -> float:
-        """The facing tolerance (rad; ``env.task.facing_angle``)."""
-        return self.task.facing_angle
+    facing_angle = task_setting(
+        "facing_angle", "The facing tolerance (rad; ``env.task.facing_angle``)."
+    )
 
-    @facing_angle.setter
-    def facing_angle(self, value: float) -> None:
-        self.task.facing_angle = float(value)
-
-    @property
-    def pick_distance(self) -> float:
-        """Palm-to-object distance at which the human picks (m; ``env.task.pick_distance``)."""
-        return self.task.pick_distance
-
-    @pick_distance.setter
-    def pick_distance(self, value: float) -> None:
-        self.task.pick_distance = float(value)
+    pick_distance = task_setting(
+        "pick_distance",
+        "Palm-to-object distance at which the human picks (m; ``env.task.pick_distance``).",
+    )
