@@ -46,6 +46,11 @@ _START_TIMEOUT_S = 600.0
 list cache can take minutes to certify)."""
 
 
+COMMANDS = ("step_list", "reset_list", "call_with", "apply_with", "get_attr", "set_attr", "render")
+"""The :class:`~hrc_envs.envs.vector.HRCVectorEnv` methods a worker runs for its caller (a
+command is the method's name)."""
+
+
 def worker_main() -> None:
     """A worker's entry point: ``sys.argv[1]`` is the file descriptor of its socket."""
     # Ctrl-C in a terminal reaches the whole process group: the caller handles it (and closes
@@ -74,15 +79,7 @@ def _serve(conn: Any, env_id: str, num_envs: int, kwargs: dict[str, Any]) -> Non
         conn.close()
         return
     conn.send(("ok", None))
-    handlers: dict[str, Callable[..., Any]] = {
-        "step": vec.step_list,
-        "reset": vec.reset_list,
-        "call_with": vec.call_with,
-        "apply_with": vec.apply_with,
-        "get_attr": vec.get_attr,
-        "set_attr": vec.set_attr,
-        "render": vec.render,
-    }
+    handlers: dict[str, Callable[..., Any]] = {name: getattr(vec, name) for name in COMMANDS}
     while True:
         try:
             command, args = conn.recv()

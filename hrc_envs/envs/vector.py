@@ -327,27 +327,15 @@ class HRCVectorEnv(VectorEnv):
         options: dict[str, Any],
     ) -> tuple[Any, list[dict[str, Any] | None]]:
         """:meth:`reset_list` over the shards (the workers' first, then shard 0 meanwhile)."""
-        calls: list[tuple[int, list[int | None], dict[str, Any]]] = []
+        jobs: dict[int, tuple[str, tuple[Any, ...]]] = {}
         for k, (lo, hi) in enumerate(self._bounds):
             if not mask[lo:hi].any():
                 continue
             sub_options = {**options, "reset_mask": mask[lo:hi].copy()}
             if isinstance(episodes, list):
                 sub_options["episode"] = episodes[lo:hi]
-            calls.append((k, seeds[lo:hi], sub_options))
-        for k, sub_seeds, sub_options in calls:
-            if k > 0:
-                self._remote(k).send("reset", sub_seeds, sub_options)
-        results: dict[int, Any] = {}
-        errors: list[BaseException] = []
-        for k, sub_seeds, sub_options in sorted(calls, key=lambda c: c[0] == 0, reverse=True):
-            try:
-                if k == 0:
-                    results[k] = self._local.reset_list(sub_seeds, sub_options)
-                else:
-                    results[k] = self._remote(k).receive()
-            except BaseException as exc:  # gather every worker's answer before raising
-                errors.append(exc)
+            jobs[k] = ("reset_list", (seeds[lo:hi], sub_options))
+        results = self._on_shards(jobs)
         infos: list[dict[str, Any] | None] = [None] * self.num_envs
         for k, (obs, shard_infos) in results.items():
             lo, hi = self._bounds[k]
@@ -355,8 +343,6 @@ class HRCVectorEnv(VectorEnv):
             infos[lo:hi] = shard_infos
             self._needs_reset[lo:hi] &= ~mask[lo:hi]
             self._autoreset[lo:hi] &= ~mask[lo:hi]
-        if errors:
-            raise errors[0]
         return self._copy_observations(), infos
 
     def step(self, actions: Any) -> tuple[Any, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
@@ -421,26 +407,16 @@ class HRCVectorEnv(VectorEnv):
         """:meth:`step_list` over the shards: the workers get their rows first, shard 0 steps
         meanwhile, then every answer is gathered (all of them, before an error is raised)."""
         n = self.num_envs
-        for k, (lo, hi) in enumerate(self._bounds[1:], start=1):
-            self._remote(k).send("step", actions[lo:hi])
+        results = self._on_shards(
+            {k: ("step_list", (actions[lo:hi],)) for k, (lo, hi) in enumerate(self._bounds)}
+        )
         rewards = np.zeros(n)
         terms = np.zeros(n, dtype=bool)
         truncs = np.zeros(n, dtype=bool)
         infos: list[dict[str, Any]] = [{} for _ in range(n)]
-        errors: list[BaseException] = []
         for k, (lo, hi) in enumerate(self._bounds):
-            try:
-                if k == 0:
-                    result = self._local.step_list(actions[lo:hi])
-                else:
-                    result = self._remote(k).receive()
-            except BaseException as exc:
-                errors.append(exc)
-                continue
-            obs, rewards[lo:hi], terms[lo:hi], truncs[lo:hi], infos[lo:hi] = result
+            obs, rewards[lo:hi], terms[lo:hi], truncs[lo:hi], infos[lo:hi] = results[k]
             self._put_observations(lo, hi, obs)
-        if errors:
-            raise errors[0]
         self._autoreset = terms | truncs
         if self.autoreset_mode == AutoresetMode.SAME_STEP:
             self._autoreset[:] = False
@@ -457,23 +433,33 @@ class HRCVectorEnv(VectorEnv):
         assert isinstance(shard, ShardProcess)
         return shard
 
-    def _each_shard(self, command: str, *args: Any) -> tuple[Any, ...]:
-        """``command`` on every shard (the workers' in parallel), results in sub-env order."""
-        for k in range(1, len(self._shards)):
-            self._remote(k).send(command, *args)
-        out: list[Any] = []
+    def _on_shards(self, jobs: dict[int, tuple[str, tuple[Any, ...]]]) -> dict[int, Any]:
+        """Run ``jobs[k] = (method, args)`` on shard ``k`` (a method of
+        :data:`~hrc_envs.envs.shards.COMMANDS`): the workers' jobs are sent first, shard 0's
+        runs here meanwhile, then every answer is gathered before the first error is raised
+        (a worker is never left with an unread answer)."""
+        for k, (method, args) in jobs.items():
+            if k > 0:
+                self._remote(k).send(method, *args)
+        results: dict[int, Any] = {}
         errors: list[BaseException] = []
-        for k in range(len(self._shards)):
+        for k in sorted(jobs, key=lambda k: k != 0):  # shard 0 first, then the workers
+            method, args = jobs[k]
             try:
                 if k == 0:
-                    out.extend(getattr(self._local, command)(*args))
+                    results[k] = getattr(self._local, method)(*args)
                 else:
-                    out.extend(self._remote(k).receive())
-            except BaseException as exc:  # gather every answer before raising
+                    results[k] = self._remote(k).receive()
+            except BaseException as exc:
                 errors.append(exc)
         if errors:
             raise errors[0]
-        return tuple(out)
+        return results
+
+    def _each_shard(self, command: str, *args: Any) -> tuple[Any, ...]:
+        """``command`` on every shard, the results in sub-env order."""
+        results = self._on_shards({k: (command, args) for k in range(len(self._shards))})
+        return tuple(value for k in range(len(self._shards)) for value in results[k])
 
     def _put_observations(self, lo: int, hi: int, obs: Any) -> None:
         if isinstance(self._observations, np.ndarray):
@@ -552,25 +538,18 @@ class HRCVectorEnv(VectorEnv):
         for i in rows:
             k = next(k for k, (lo, hi) in enumerate(self._bounds) if lo <= i < hi)
             by_shard.setdefault(k, []).append(i)
-        for k, members in by_shard.items():
-            if k > 0:
-                lo = self._bounds[k][0]
-                local = [i - lo for i in members]
-                self._remote(k).send("apply_with", local, op, name, args, kwargs)
+        answers = self._on_shards(
+            {
+                k: (
+                    "apply_with",
+                    ([i - self._bounds[k][0] for i in members], op, name, args, kwargs),
+                )
+                for k, members in by_shard.items()
+            }
+        )
         results: dict[int, Any] = {}
-        errors: list[BaseException] = []
-        for k, members in sorted(by_shard.items(), key=lambda kv: kv[0] != 0):
-            try:
-                if k == 0:
-                    values = self._local.apply(members, op, name, *args, **kwargs)
-                else:
-                    values = self._remote(k).receive()
-            except BaseException as exc:  # gather every answer before raising
-                errors.append(exc)
-                continue
-            results.update(zip(members, values, strict=True))
-        if errors:
-            raise errors[0]
+        for k, members in by_shard.items():
+            results.update(zip(members, answers[k], strict=True))
         return [results[i] for i in rows]
 
     def apply_with(
@@ -599,22 +578,12 @@ class HRCVectorEnv(VectorEnv):
                 f"set_attr needs one value per sub-env ({self.num_envs}), got {len(values)}"
             )
         if self._shards:
-            for k in range(1, len(self._shards)):
-                lo, hi = self._bounds[k]
-                self._remote(k).send("set_attr", name, list(values[lo:hi]))
-            lo, hi = self._bounds[0]
-            errors: list[BaseException] = []
-            try:
-                self._local.set_attr(name, list(values[lo:hi]))
-            except BaseException as exc:
-                errors.append(exc)
-            for k in range(1, len(self._shards)):
-                try:
-                    self._remote(k).receive()
-                except BaseException as exc:
-                    errors.append(exc)
-            if errors:
-                raise errors[0]
+            self._on_shards(
+                {
+                    k: ("set_attr", (name, list(values[lo:hi])))
+                    for k, (lo, hi) in enumerate(self._bounds)
+                }
+            )
             return
         for env, value in zip(self.envs, values, strict=True):
             setattr(env, name, value)
