@@ -28,6 +28,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import torch
@@ -51,6 +52,7 @@ __all__ = [
     "iter_episodes",
     "load_episodes",
     "make_episodes",
+    "recorded_episode",
     "segment_distance",
 ]
 
@@ -415,6 +417,34 @@ def make_episodes(
     )
 
 
+def recorded_episode(
+    task: str,
+    index: int,
+    recording: Recording,
+    start: int,
+    horizon: int,
+    history_frames: int = 20,
+    *,
+    layout: str | None = None,
+    **placed: Any,
+) -> Episode:
+    """The episode of ``recording`` that starts at frame ``start``: its ``history_frames``
+    observed frames, ``horizon`` recorded future frames, layout and offsets from the recording;
+    ``placed`` are the placement's fields (``robot_start``, ``robot_goal``, ``human_goal``,
+    ``human_goal_frame``, ``object``)."""
+    return Episode(
+        task=task,
+        index=index,
+        recording=recording.name,
+        start=start,
+        layout=layout_at(recording, start) if layout is None else layout,
+        offsets=recording.offsets(fill_missing=True),
+        history=np.array(recording.human[start - history_frames : start]),
+        future=np.array(recording.human[start : start + horizon]),
+        **placed,
+    )
+
+
 def iter_episodes(
     task: str,
     recordings: Sequence[Recording],
@@ -500,15 +530,14 @@ def iter_episodes(
             human_goal = np.asarray(detail.position, dtype=float)
             goal_frame = int(detail.frame - start)
             obj = detail.object if task == "pick_handover" else None
-        yield Episode(
-            task=task,
-            index=placed,
-            recording=rec.name,
-            start=int(start),
+        yield recorded_episode(
+            task,
+            placed,
+            rec,
+            int(start),
+            horizon,
+            history_frames,
             layout=layout,
-            offsets=rec.offsets(fill_missing=True),
-            history=np.array(past),
-            future=np.array(future),
             robot_start=robot_start,
             robot_goal=robot_goal,
             human_goal=human_goal,

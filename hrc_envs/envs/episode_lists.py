@@ -40,9 +40,11 @@ import numpy as np
 from hrc_envs.episodes import (
     PARTICIPANT_PLACEMENT,
     SPLITS,
+    TASKS,
     Episode,
     _split_recordings,
     iter_episodes,
+    recorded_episode,
 )
 from hrc_envs.errors import InvalidInputError, UnknownNameError
 from hrc_envs.files import atomic_write, atomic_write_text
@@ -173,8 +175,6 @@ def _shipped_state(
         PARTICIPANT_PLACEMENT
     ):
         return None
-    from hrc_envs.data.layout import layout_at
-
     recordings = {r.name: r for r in _split_recordings(directory, split)}
     history = 20  # iter_episodes' history_frames
     accepted = []
@@ -183,15 +183,13 @@ def _shipped_state(
         start = entry["start"]
         if rec is None or not history <= start <= rec.num_frames - horizon:
             return None
-        episode = Episode(
-            task=task,
-            index=entry["index"],
-            recording=rec.name,
-            start=start,
-            layout=layout_at(rec, start),
-            offsets=rec.offsets(fill_missing=True),
-            history=np.array(rec.human[start - history : start]),
-            future=np.array(rec.human[start : start + horizon]),
+        episode = recorded_episode(
+            task,
+            entry["index"],
+            rec,
+            start,
+            horizon,
+            history,
             robot_start=_array(entry["robot_start"]),
             robot_goal=_array(entry["robot_goal"]),
             human_goal=_array(entry["human_goal"]),
@@ -366,6 +364,6 @@ def certified_episodes(
 
 
 if __name__ == "__main__":  # python -m hrc_envs.envs.episode_lists: re-make the shipped lists
-    for _task in ("handover", "avoidance", "pick_handover"):
+    for _task in TASKS:
         for _split, _seed, _count in SHIPPED_LISTS:
             print(ship_list(_task, _split, _seed, _count), flush=True)
