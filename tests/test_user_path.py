@@ -151,6 +151,7 @@ def test_lazy_package_exports_resolve_and_list():
     import hrc_envs.predict as predict
 
     for package in (data, plan, predict):
+        assert set(package.__all__) == set(package._lazy_exports)  # one list of public names
         for name in package.__all__:
             assert getattr(package, name) is not None, (package.__name__, name)
             assert name in dir(package)

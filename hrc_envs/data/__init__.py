@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING
 
 from hrc_envs._lazy import lazy_exports
 
-if TYPE_CHECKING:  # the names, for type checkers and editors
+if TYPE_CHECKING:  # the public names: read by type checkers, editors and lazy_exports
     from hrc_envs.data.mogaze import (
         MOGAZE_FPS,
         MOGAZE_OBJECTS,
@@ -46,35 +46,7 @@ if TYPE_CHECKING:  # the names, for type checkers and editors
         to_fps,
     )
 
-_EXPORTS: dict[str, tuple[str, str]] = {
-    "MOGAZE_FPS": ("hrc_envs.data.mogaze", "MOGAZE_FPS"),
-    "MOGAZE_OBJECTS": ("hrc_envs.data.mogaze", "MOGAZE_OBJECTS"),
-    "Recording": ("hrc_envs.data.mogaze", "Recording"),
-    "Segment": ("hrc_envs.data.mogaze", "Segment"),
-    "gaze_directions": ("hrc_envs.data.mogaze", "gaze_directions"),
-    "list_recordings": ("hrc_envs.data.mogaze", "list_recordings"),
-    "load_recording": ("hrc_envs.data.mogaze", "load_recording"),
-    "recording_files": ("hrc_envs.data.mogaze", "recording_files"),
-    "write_recording": ("hrc_envs.data.mogaze", "write_recording"),
-    "ARM_LINK_LENGTHS": ("hrc_envs.data.toy", "ARM_LINK_LENGTHS"),
-    "PlanarArmData": ("hrc_envs.data.toy", "PlanarArmData"),
-    "planar_arm_dataset": ("hrc_envs.data.toy", "planar_arm_dataset"),
-    "planar_arm_fk": ("hrc_envs.data.toy", "planar_arm_fk"),
-    "sinus_dataset": ("hrc_envs.data.toy", "sinus_dataset"),
-    "MotionWindows": ("hrc_envs.data.windows", "MotionWindows"),
-    "PickPlaceEvent": ("hrc_envs.data.windows", "PickPlaceEvent"),
-    "Split": ("hrc_envs.data.windows", "Split"),
-    "downsample": ("hrc_envs.data.windows", "downsample"),
-    "pick_place_events": ("hrc_envs.data.windows", "pick_place_events"),
-    "random_yaw": ("hrc_envs.data.windows", "random_yaw"),
-    "sliding_windows": ("hrc_envs.data.windows", "sliding_windows"),
-    "split_by_participant": ("hrc_envs.data.windows", "split_by_participant"),
-    "to_fps": ("hrc_envs.data.windows", "to_fps"),
-}
-"""Public name -> (module, attribute): imported on first use, so that importing this package
-(the CLI's parsers, ``--help``) does not import torch."""
-
-__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)
+__getattr__, __dir__ = lazy_exports(__name__)  # the names imported above, on first use
 
 __all__ = [
     "ARM_LINK_LENGTHS",

@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING
 
 from hrc_envs._lazy import lazy_exports
 
-if TYPE_CHECKING:  # the names, for type checkers and editors
+if TYPE_CHECKING:  # the public names: read by type checkers, editors and lazy_exports
     from hrc_envs.predict.augment import random_yaw_offset
     from hrc_envs.predict.base import GOAL_DIM, MotionPredictor
     from hrc_envs.predict.basic import BasicGRU
@@ -53,6 +53,15 @@ if TYPE_CHECKING:  # the names, for type checkers and editors
     )
     from hrc_envs.predict.goal import relative_goal_features
     from hrc_envs.predict.loss import pose_loss
+    from hrc_envs.predict.pretrained import (
+        PRETRAINED,
+        WEIGHTS_ENV,
+        PretrainedSpec,
+        available_pretrained,
+        export_weights,
+        load_pretrained,
+        pretrained_path,
+    )
     from hrc_envs.predict.pvred import PVRED
     from hrc_envs.predict.recurrent import RecurrentPredictor, RecurrentState
     from hrc_envs.predict.registry import available_architectures, build_predictor
@@ -73,62 +82,7 @@ if TYPE_CHECKING:  # the names, for type checkers and editors
     )
     from hrc_envs.predict.zerovel import ZeroVelocity, ZeroVelocityState
 
-_EXPORTS: dict[str, tuple[str, str]] = {
-    "PRETRAINED": ("hrc_envs.predict.pretrained", "PRETRAINED"),
-    "WEIGHTS_ENV": ("hrc_envs.predict.pretrained", "WEIGHTS_ENV"),
-    "PretrainedSpec": ("hrc_envs.predict.pretrained", "PretrainedSpec"),
-    "available_pretrained": ("hrc_envs.predict.pretrained", "available_pretrained"),
-    "export_weights": ("hrc_envs.predict.pretrained", "export_weights"),
-    "load_pretrained": ("hrc_envs.predict.pretrained", "load_pretrained"),
-    "pretrained_path": ("hrc_envs.predict.pretrained", "pretrained_path"),
-    "random_yaw_offset": ("hrc_envs.predict.augment", "random_yaw_offset"),
-    "GOAL_DIM": ("hrc_envs.predict.base", "GOAL_DIM"),
-    "MotionPredictor": ("hrc_envs.predict.base", "MotionPredictor"),
-    "BasicGRU": ("hrc_envs.predict.basic", "BasicGRU"),
-    "CHECKPOINT_FORMAT": ("hrc_envs.predict.checkpoint", "CHECKPOINT_FORMAT"),
-    "atomic_write": ("hrc_envs.predict.checkpoint", "atomic_write"),
-    "load_checkpoint": ("hrc_envs.predict.checkpoint", "load_checkpoint"),
-    "read_checkpoint": ("hrc_envs.predict.checkpoint", "read_checkpoint"),
-    "save_checkpoint": ("hrc_envs.predict.checkpoint", "save_checkpoint"),
-    "ARCHITECTURES": ("hrc_envs.predict.config", "ARCHITECTURES"),
-    "PredictorConfig": ("hrc_envs.predict.config", "PredictorConfig"),
-    "PLACEMENTS": ("hrc_envs.predict.controls", "PLACEMENTS"),
-    "ControlPlacement": ("hrc_envs.predict.controls", "ControlPlacement"),
-    "GoalWindows": ("hrc_envs.predict.data", "GoalWindows"),
-    "DEFAULT_HORIZONS_S": ("hrc_envs.predict.config", "DEFAULT_HORIZONS_S"),
-    "EvaluationTable": ("hrc_envs.predict.evaluation", "EvaluationTable"),
-    "base_position_error": ("hrc_envs.predict.evaluation", "base_position_error"),
-    "evaluate": ("hrc_envs.predict.evaluation", "evaluate"),
-    "format_tables": ("hrc_envs.predict.evaluation", "format_tables"),
-    "horizon_frames": ("hrc_envs.predict.evaluation", "horizon_frames"),
-    "mean_angle_error": ("hrc_envs.predict.evaluation", "mean_angle_error"),
-    "plot_error_vs_horizon": ("hrc_envs.predict.evaluation", "plot_error_vs_horizon"),
-    "write_tables_csv": ("hrc_envs.predict.evaluation", "write_tables_csv"),
-    "relative_goal_features": ("hrc_envs.predict.goal", "relative_goal_features"),
-    "pose_loss": ("hrc_envs.predict.loss", "pose_loss"),
-    "PVRED": ("hrc_envs.predict.pvred", "PVRED"),
-    "RecurrentPredictor": ("hrc_envs.predict.recurrent", "RecurrentPredictor"),
-    "RecurrentState": ("hrc_envs.predict.recurrent", "RecurrentState"),
-    "available_architectures": ("hrc_envs.predict.registry", "available_architectures"),
-    "build_predictor": ("hrc_envs.predict.registry", "build_predictor"),
-    "POSE6D_DIM": ("hrc_envs.predict.representation", "POSE6D_DIM"),
-    "HeadingFrame": ("hrc_envs.predict.representation", "HeadingFrame"),
-    "Rotation6DLayer": ("hrc_envs.predict.representation", "Rotation6DLayer"),
-    "pose6d_to_state": ("hrc_envs.predict.representation", "pose6d_to_state"),
-    "state_to_pose6d": ("hrc_envs.predict.representation", "state_to_pose6d"),
-    "ResidualGRU": ("hrc_envs.predict.residual", "ResidualGRU"),
-    "EpochMetrics": ("hrc_envs.predict.train", "EpochMetrics"),
-    "TrainConfig": ("hrc_envs.predict.train", "TrainConfig"),
-    "TrainResult": ("hrc_envs.predict.train", "TrainResult"),
-    "iterate_batches": ("hrc_envs.predict.train", "iterate_batches"),
-    "train": ("hrc_envs.predict.train", "train"),
-    "ZeroVelocity": ("hrc_envs.predict.zerovel", "ZeroVelocity"),
-    "ZeroVelocityState": ("hrc_envs.predict.zerovel", "ZeroVelocityState"),
-}
-"""Public name -> (module, attribute): imported on first use, so that importing this package
-(the CLI's parsers, ``--help``) does not import torch."""
-
-__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)
+__getattr__, __dir__ = lazy_exports(__name__)  # the names imported above, on first use
 
 __all__ = [
     "ARCHITECTURES",
