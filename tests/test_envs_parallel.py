@@ -101,5 +101,6 @@ def test_bad_inputs_are_clear_errors_and_the_env_stays_usable():
         env.step({"robot": np.zeros(8), "human": np.zeros(4)})
     with pytest.raises(InvalidInputError, match="NaN/inf"):
         env.step({"robot": np.zeros(8), "human": np.full(3, np.nan)})
-    env.step({"robot": np.zeros(8), "human": np.full(3, 2.0)})  # out of range: clipped
+    *_, infos = env.step({"robot": np.zeros(8), "human": np.full(3, 2.0)})  # clipped to 1
+    assert infos["human"]["reward_effort"] == pytest.approx(-env.human_effort * 3.0)
     env.step({"robot": np.zeros(8), "human": np.zeros(3)})

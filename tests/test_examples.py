@@ -45,23 +45,20 @@ def test_the_example_runs(name, tmp_path):
 
 def test_an_own_controller_runs_from_the_command_line(tmp_path):
     env = {**os.environ, "OMP_NUM_THREADS": "1", "PYTHONPATH": str(ROOT / "examples")}
-    command = [sys.executable, "-m", "hrc_envs.cli", "rollout", "--episodes", "1"]
-    done = subprocess.run(
-        [*command, "--controller", "own_controller:FaceAndApproach"],
-        cwd=tmp_path,
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
+
+    def rollout(controller: str) -> subprocess.CompletedProcess:
+        command = [sys.executable, "-m", "hrc_envs.cli", "rollout", "--episodes", "1"]
+        return subprocess.run(
+            [*command, "--controller", controller],
+            cwd=tmp_path,
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=300,
+        )
+
+    done = rollout("own_controller:FaceAndApproach")
     assert done.returncode == 0 and "face_and_approach" in done.stdout, done.stderr[-2000:]
-    wrong = subprocess.run(
-        [*command, "--controller", "own_controller:Nope"],
-        cwd=tmp_path,
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
+    wrong = rollout("own_controller:Nope")
     assert wrong.returncode == 2 and "cannot import 'Nope'" in wrong.stderr
     assert len(wrong.stderr.strip().splitlines()) == 1
