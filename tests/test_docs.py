@@ -2,16 +2,10 @@
 
 from __future__ import annotations
 
-import importlib.util
 import sys
 from pathlib import Path
 
-import pytest
-
 ROOT = Path(__file__).resolve().parents[1]
-pytestmark = pytest.mark.skipif(
-    importlib.util.find_spec("pdoc") is None, reason="pdoc is a dev dependency"
-)
 
 
 def test_the_site_builds_with_a_page_per_env_and_no_broken_link(tmp_path):
